@@ -1,0 +1,65 @@
+# rtw — every task of the project. `make help` lists them.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+PROFILE ?= quick
+OUT ?= runs
+STAMP := $(VENV)/.installed
+export MPLBACKEND := Agg
+export OMP_NUM_THREADS ?= 1
+
+.PHONY: help setup test lint format figures notebooks notebooks-check lab reproduce sweep status collect benchmarks clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-16s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q torch==2.13.0
+	$(BIN)/python -m pip install -q -e ".[dev,notebooks]"
+	touch $(STAMP)
+
+setup: $(STAMP)  ## create .venv and install torch (CPU) then rtw with its extras (idempotent)
+
+test: $(STAMP)  ## run the test suite (includes executing every notebook in smoke mode)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)  ## ruff check and format check
+	$(BIN)/ruff check rtw tests benchmarks
+	$(BIN)/ruff format --check rtw tests benchmarks
+
+format: $(STAMP)  ## ruff format and autofix
+	$(BIN)/ruff format rtw tests benchmarks
+	$(BIN)/ruff check --fix rtw tests benchmarks
+
+figures: $(STAMP)  ## regenerate every table and figure in figures/ from data/ (no training)
+	$(BIN)/rtw figures --data data --figures figures
+
+notebooks: $(STAMP)  ## execute every notebook in place with the committed data (RTW_PROFILE=smoke for speed)
+	$(BIN)/python -m rtw.notebooks --execute --inplace
+
+notebooks-check: $(STAMP)  ## execute every notebook in smoke mode without writing them
+	RTW_PROFILE=smoke $(BIN)/python -m rtw.notebooks --execute
+
+lab: $(STAMP)  ## open JupyterLab on the notebooks
+	$(BIN)/jupyter lab notebooks/
+
+sweep: $(STAMP)  ## train the sweep of PROFILE (default quick) into OUT (default runs/), resuming
+	$(BIN)/rtw sweep --profile $(PROFILE) --out $(OUT)
+
+status: $(STAMP)  ## what is done, running, partial or missing in the sweep of PROFILE
+	$(BIN)/rtw status --profile $(PROFILE) --out $(OUT)
+
+collect: $(STAMP)  ## copy the small result files of PROFILE from OUT into data/
+	$(BIN)/rtw collect --profile $(PROFILE) --out $(OUT) --data data
+
+reproduce: sweep collect figures  ## retrain the sweep of PROFILE, collect it into data/, regenerate figures
+
+benchmarks: $(STAMP)  ## run every benchmark script (prints figures, last line JSON)
+	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+clean:  ## remove caches and build files (keeps .venv, runs/ and data/)
+	rm -rf .pytest_cache .ruff_cache build *.egg-info
+	find . -name __pycache__ -type d -prune -not -path './.venv/*' -exec rm -rf {} +

@@ -1,0 +1,11 @@
+"""Reward Training Wheels (RTW): a PPO teacher that sets auxiliary-reward weights for a PPO student.
+
+The method lives in three small pieces: :mod:`rtw.rewards` (what the reward terms are),
+:mod:`rtw.weights` / :mod:`rtw.teacher` (who picks the weights), and :mod:`rtw.shaping` /
+:mod:`rtw.training` (how the weights reach Stable-Baselines3).
+"""
+
+from rtw.rewards import RewardSpec
+
+__all__ = ["RewardSpec"]
+__version__ = "0.1.0"

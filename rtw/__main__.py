@@ -1,0 +1,3 @@
+from rtw.cli import main
+
+raise SystemExit(main())

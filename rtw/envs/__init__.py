@@ -1,0 +1,63 @@
+"""The tasks, behind one registry: ``make(task, n_envs, seed, split, instances, **overrides)``.
+
+Every task module exposes ``REWARD_SPEC`` (its :class:`rtw.rewards.RewardSpec`), ``METRICS`` (the
+episode-metric names it writes to ``info["metrics"]`` at episode end, Table II columns first),
+``EVAL_INSTANCES`` (size of the full held-out set) and ``make_vec(...)`` returning an SB3 ``VecEnv``.
+Modules are imported lazily so that ``import rtw.envs`` does not load PyBullet.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
+
+from stable_baselines3.common.vec_env import VecEnv
+
+from rtw.rewards import RewardSpec
+
+TASKS: dict[str, str] = {
+    "nav": "rtw.envs.navigation",
+    "offroad": "rtw.envs.offroad",
+    "tiny": "rtw.envs.tiny",
+}
+SPLITS = ("train", "eval")
+
+
+def task_module(task: str) -> ModuleType:
+    """The module implementing ``task``; raises ``ValueError`` for an unknown task name."""
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; known tasks are {sorted(TASKS)}")
+    return importlib.import_module(TASKS[task])
+
+
+def reward_spec(task: str) -> RewardSpec:
+    """The reward terms of ``task`` (primary, auxiliary, expert weights)."""
+    return task_module(task).REWARD_SPEC
+
+
+def make(
+    task: str,
+    n_envs: int,
+    seed: int,
+    split: str = "train",
+    instances: Sequence[int] | None = None,
+    **overrides: Any,
+) -> VecEnv:
+    """Build ``n_envs`` copies of ``task`` as one SB3 ``VecEnv``.
+
+    :param task: ``"nav"``, ``"offroad"`` or ``"tiny"``.
+    :param n_envs: number of parallel environments.
+    :param seed: seed of the instance stream (maps/terrains) and of the envs' noise.
+    :param split: ``"train"`` or ``"eval"``; the two draw instances from disjoint seed ranges.
+    :param instances: fixed instance indices within ``split``; env ``i`` plays
+        ``instances[i], instances[i + n_envs], ...`` in turn (used by evaluation). ``None`` draws a
+        fresh instance from the seeded stream at every reset.
+    :param overrides: fields of the task's config dataclass.
+    """
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; use one of {SPLITS}")
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+    return task_module(task).make_vec(n_envs=n_envs, seed=seed, split=split, instances=instances, **overrides)

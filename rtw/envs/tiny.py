@@ -1,0 +1,192 @@
+"""A tiny task whose best auxiliary weights are known, for tests and notebooks (seconds to train).
+
+A point drives along a 1-D corridor from ``x = 0`` towards a goal at ``x = L``, with the goal
+distance ``L ~ U(length_min, length_max)`` drawn per episode and observed. Action ``a in [-1, 1]``
+moves the point by ``a * max_step`` metres per step.
+
+- primary ``goal``: ``+goal_bonus`` when ``x >= L`` (episode ends, success); timeout after
+  ``max_steps`` steps;
+- auxiliary ``progress`` (helpful): ``+progress_coef`` per metre gained towards the goal;
+- auxiliary ``lure`` (harmful): ``-lure_coef * a^2`` per step, an effort penalty that lures the
+  student into driving slowly.
+
+Per step the weighted reward ``w_p * progress_coef * a * max_step - w_l * lure_coef * a^2`` is
+maximised by the speed ``a* = w_p * progress_coef * max_step / (2 * w_l * lure_coef)``: the more the
+lure weighs, the slower the student drives, and the fewer episodes reach their goal in time. Success
+therefore falls smoothly as ``w_lure`` grows and rises with ``w_progress``: the best weights are
+progress high and lure low, and a working teacher must drive the lure weight below the progress one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv
+
+from rtw.rewards import RewardSpec
+
+REWARD_SPEC = RewardSpec("goal", ("progress", "lure"))
+METRICS = ("success", "time_s", "dist_to_goal_m", "instance")
+EVAL_INSTANCES = 32
+
+
+@dataclass
+class TinyConfig:
+    """Parameters of the tiny corridor task (lengths in metres, time in steps of ``dt`` seconds)."""
+
+    length_min: float = 6.0
+    """Shortest goal distance (m)."""
+    length_max: float = 19.0
+    """Longest goal distance (m)."""
+    max_step: float = 0.5
+    """Displacement per step at full action (m)."""
+    max_steps: int = 40
+    """Episode length limit (steps); a timeout truncates."""
+    dt: float = 0.1
+    """Duration of one step (s), for the ``time_s`` metric."""
+    goal_bonus: float = 10.0
+    """Primary reward on reaching the goal."""
+    progress_coef: float = 1.0
+    """Auxiliary reward per metre gained towards the goal."""
+    lure_coef: float = 1.0
+    """Effort penalty per step at full action (``-lure_coef * a^2``)."""
+    start_noise: float = 0.2
+    """Uniform noise on the start position (m)."""
+
+
+class TinyVecEnv(VecEnv):
+    """``n_envs`` corridors stepped together in NumPy; follows the ``reward_<term>`` convention.
+
+    :param n_envs: number of corridors.
+    :param seed: seed of the start-position noise.
+    :param config: task parameters.
+    """
+
+    def __init__(self, n_envs: int, seed: int = 0, config: TinyConfig | None = None) -> None:
+        self.config = config or TinyConfig()
+        self.render_mode = None
+        obs_space = gym.spaces.Box(0.0, 1.0, (3,), np.float32)
+        act_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        super().__init__(n_envs, obs_space, act_space)
+        self.rng = np.random.default_rng(seed)
+        self.x = np.zeros(n_envs)
+        self.t = np.zeros(n_envs, dtype=np.int64)
+        self.length = np.zeros(n_envs)
+        self.episode = np.zeros(n_envs, dtype=np.int64)
+        self._actions = np.zeros((n_envs, 1))
+
+    def _obs(self) -> np.ndarray:
+        c = self.config
+        cols = [np.clip(self.x / c.length_max, 0, 1), self.t / c.max_steps, self.length / c.length_max]
+        return np.stack(cols, axis=1).astype(np.float32)
+
+    def _start(self, idx: np.ndarray) -> None:
+        self.x[idx] = self.rng.uniform(0.0, self.config.start_noise, size=len(idx))
+        self.t[idx] = 0
+        self.length[idx] = self.rng.uniform(self.config.length_min, self.config.length_max, size=len(idx))
+
+    def reset(self) -> np.ndarray:
+        self._start(np.arange(self.num_envs))
+        return self._obs()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 1)
+        bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+        if bad.size:
+            raise ValueError(f"NaN or inf action for env {int(bad[0])}: {a[bad[0]].tolist()}")
+        self._actions = np.clip(a, -1.0, 1.0)
+
+    def step_wait(self):
+        c = self.config
+        x_old = self.x.copy()
+        a = self._actions[:, 0]
+        self.x = np.clip(self.x + a * c.max_step, 0.0, None)
+        self.t += 1
+        at_goal = self.x >= self.length
+        timeout = (self.t >= c.max_steps) & ~at_goal
+        goal = np.where(at_goal, c.goal_bonus, 0.0)
+        progress = c.progress_coef * (np.minimum(self.x, self.length) - np.minimum(x_old, self.length))
+        lure = -c.lure_coef * a**2
+        rewards = (goal + progress + lure).astype(np.float32)
+        dones = at_goal | timeout
+        obs = self._obs()
+        infos: list[dict[str, Any]] = [
+            {"reward_goal": goal[i], "reward_progress": progress[i], "reward_lure": lure[i]}
+            for i in range(self.num_envs)
+        ]
+        done_idx = np.flatnonzero(dones)
+        for i in done_idx:
+            info = infos[i]
+            info["terminal_observation"] = obs[i].copy()
+            info["TimeLimit.truncated"] = bool(timeout[i])
+            info["is_success"] = bool(at_goal[i])
+            info["metrics"] = {
+                "success": float(at_goal[i]),
+                "time_s": float(self.t[i] * c.dt),
+                "dist_to_goal_m": float(max(self.length[i] - self.x[i], 0.0)),
+                "instance": float(self.episode[i]),
+            }
+        if done_idx.size:
+            self.episode[done_idx] += 1
+            self._start(done_idx)
+            obs[done_idx] = self._obs()[done_idx]
+        return obs, rewards, dones, infos
+
+    def state_dict(self) -> dict[str, Any]:
+        """The full simulator state, for exact resume."""
+        return {
+            "rng": self.rng.bit_generator.state,
+            "x": self.x.copy(),
+            "t": self.t.copy(),
+            "length": self.length.copy(),
+            "episode": self.episode.copy(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = state["rng"]
+        self.x, self.t = state["x"].copy(), state["t"].copy()
+        self.length, self.episode = state["length"].copy(), state["episode"].copy()
+
+    # --- VecEnv plumbing ---------------------------------------------------------------------------
+    def close(self) -> None:
+        pass
+
+    def _indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, int) else list(indices)
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self, attr_name) for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        return [getattr(self, method_name)(*method_args, **method_kwargs) for _ in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def seed(self, seed: int | None = None) -> Sequence[None]:
+        self.rng = np.random.default_rng(seed)
+        return [None] * self.num_envs
+
+
+def make_vec(
+    n_envs: int, seed: int, split: str = "train", instances: Sequence[int] | None = None, **overrides: Any
+) -> TinyVecEnv:
+    """The tiny task as a ``VecEnv``; ``overrides`` are :class:`TinyConfig` fields.
+
+    The corridor is the same for every instance, so ``split`` and ``instances`` only offset the seed.
+    """
+    names = {f.name for f in fields(TinyConfig)}
+    unknown = set(overrides) - names
+    if unknown:
+        raise TypeError(f"unknown tiny-task settings {sorted(unknown)}; known: {sorted(names)}")
+    offset = 1_000_000 if split == "eval" else 0
+    return TinyVecEnv(n_envs, seed + offset, TinyConfig(**overrides))

@@ -1,0 +1,316 @@
+"""The RTW teacher (paper, section III-B): a PPO agent whose one step is one student iteration.
+
+State ``s_t = (w, p, r)`` over the last ``H`` iterations: the weights used, the student's mean
+primary reward per step and its mean auxiliary rewards per step (raw, unweighted). For H = 1 the
+state has ``2K + 1`` entries (7 for navigation, 9 for off-road, Table I). Action: ``w in [0, 1]^K``.
+Reward: the student's primary reward.
+
+Choices the paper leaves open are explicit fields of :class:`TeacherConfig` (see
+``docs/decisions.md`` for why the defaults are what they are):
+
+- ``w = clip((a + 1) / 2, 0, 1)`` with the policy's initial mean ``a ~ 0`` (``w ~ 0.5``) and
+  ``log_std_init = -1`` (``sigma_w ~ 0.18``; SB3's default 0 clips a third of the samples to 0 or 1).
+- Teacher reward, ``reward``: ``"primary_per_step"`` (the paper's words: mean primary reward per
+  step), ``"primary_per_episode"`` (total primary reward / episodes ended; with a goal bonus this is
+  ``bonus * success rate``) or ``"success_rate"``; multiplied by the fixed ``reward_scale`` (no
+  running normalisation, which drifts). An iteration in which no episode ended repeats the previous
+  value.
+- ``reward_lag = 1`` credits the weights ``w_t`` with the primary reward of iteration ``t + 1``:
+  the rollout of iteration ``t`` is collected by a policy that has not yet been trained with ``w_t``,
+  so its reward cannot depend on ``w_t``. ``reward_lag = 0`` is the literal reading of Algorithm 1.
+- ``n_steps`` teacher transitions per PPO update (Table I "episodes per update"), one minibatch,
+  advantage normalisation off (a 2–10 sample minibatch normalised to unit variance is a ranking of
+  noise).
+
+The teacher is driven by ask/tell through its policy and rollout buffer; it never calls ``learn()``.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections import deque
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from rtw.shaping import IterationStats
+from rtw.weights import WeightSource
+
+TEACHER_REWARDS = ("primary_per_step", "primary_per_episode", "success_rate")
+
+
+@dataclass
+class TeacherConfig:
+    """Hyperparameters of the RTW teacher (Table I, "Teacher")."""
+
+    learning_rate: float = 3e-4
+    """Adam step size of the teacher's PPO."""
+    n_epochs: int = 10
+    """PPO epochs per teacher update."""
+    n_steps: int = 10
+    """Teacher transitions (student iterations) per update: Table I "episodes per update"."""
+    batch_size: int | None = None
+    """Minibatch size; ``None`` = one minibatch of ``n_steps``."""
+    history: int = 1
+    """H: number of past iterations in the state (state size ``H * (2K + 1)``)."""
+    gamma: float = 0.9
+    """Teacher discount per student iteration."""
+    gae_lambda: float = 0.95
+    """GAE lambda of the teacher."""
+    log_std_init: float = -1.0
+    """Initial log std of the teacher's Gaussian action (in the [-1, 1] action space)."""
+    net_arch: list[int] = field(default_factory=lambda: [64, 64])
+    """Hidden layers of the teacher's policy and value networks."""
+    ent_coef: float = 0.0
+    """Entropy bonus of the teacher's PPO."""
+    clip_range: float = 0.2
+    """PPO clip range."""
+    normalize_advantage: bool = False
+    """Normalise advantages per minibatch (off: the minibatch is tiny)."""
+    reward: str = "primary_per_episode"
+    """Teacher reward: one of ``TEACHER_REWARDS``."""
+    reward_scale: float = 1.0
+    """Fixed factor applied to the teacher reward (e.g. 1 / primary bonus)."""
+    reward_lag: int = 1
+    """0: credit ``w_t`` with iteration ``t``'s primary reward; 1: with iteration ``t + 1``'s."""
+    state_scale: float = 1.0
+    """Factor applied to the reward entries ``(p, r)`` of the state; the state is clipped to ±10."""
+    episode_length: int | None = None
+    """Teacher episode length in iterations; ``None`` = one continuing episode for the whole run."""
+
+    def __post_init__(self) -> None:
+        if self.reward not in TEACHER_REWARDS:
+            raise ValueError(f"teacher reward must be one of {TEACHER_REWARDS}, got {self.reward!r}")
+        if self.reward_lag not in (0, 1):
+            raise ValueError(f"teacher reward_lag must be 0 or 1, got {self.reward_lag}")
+        for name in ("n_steps", "n_epochs", "history"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"teacher {name} must be >= 1, got {getattr(self, name)}")
+        if self.batch_size is not None and not 1 <= self.batch_size <= self.n_steps:
+            raise ValueError(
+                f"teacher batch_size must be in [1, n_steps={self.n_steps}], got {self.batch_size}"
+            )
+        if self.episode_length is not None and self.episode_length < 1:
+            raise ValueError(f"teacher episode_length must be >= 1 or None, got {self.episode_length}")
+        if not (0.0 <= self.gamma <= 1.0 and 0.0 <= self.gae_lambda <= 1.0):
+            raise ValueError("teacher gamma and gae_lambda must lie in [0, 1]")
+        if self.learning_rate <= 0:
+            raise ValueError(f"teacher learning_rate must be > 0, got {self.learning_rate}")
+
+
+class _SpacesOnly(gym.Env):
+    """Carries the teacher's spaces for SB3's constructor; never stepped."""
+
+    def __init__(self, obs_dim: int, n_aux: int) -> None:
+        self.observation_space = gym.spaces.Box(-10.0, 10.0, (obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (n_aux,), np.float32)
+
+    def reset(self, *, seed=None, options=None):  # pragma: no cover - never called
+        raise RuntimeError("the teacher's placeholder env is not meant to be stepped")
+
+    def step(self, action):  # pragma: no cover - never called
+        raise RuntimeError("the teacher's placeholder env is not meant to be stepped")
+
+
+def action_to_weights(action: np.ndarray) -> np.ndarray:
+    """Map the teacher's action in [-1, 1]^K to weights ``clip((a + 1) / 2, 0, 1)``."""
+    return np.clip((np.asarray(action, dtype=np.float64) + 1.0) / 2.0, 0.0, 1.0)
+
+
+class Teacher(WeightSource):
+    """RTW's teacher: a Stable-Baselines3 PPO over the student's training iterations.
+
+    :param n_aux: number of auxiliary terms K.
+    :param config: teacher hyperparameters.
+    :param seed: seed of the teacher's network initialisation.
+    """
+
+    def __init__(self, n_aux: int, config: TeacherConfig | None = None, seed: int = 0) -> None:
+        super().__init__(n_aux)
+        self.config = cfg = config or TeacherConfig()
+        self.frame_size = 2 * n_aux + 1
+        self.state_size = cfg.history * self.frame_size
+        self.model = PPO(
+            "MlpPolicy",
+            DummyVecEnv([lambda: _SpacesOnly(self.state_size, n_aux)]),
+            learning_rate=cfg.learning_rate,
+            n_steps=cfg.n_steps,
+            batch_size=cfg.batch_size or cfg.n_steps,
+            n_epochs=cfg.n_epochs,
+            gamma=cfg.gamma,
+            gae_lambda=cfg.gae_lambda,
+            clip_range=cfg.clip_range,
+            ent_coef=cfg.ent_coef,
+            normalize_advantage=cfg.normalize_advantage,
+            policy_kwargs={
+                "net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
+                "log_std_init": cfg.log_std_init,
+            },
+            seed=seed,
+            device="cpu",
+            verbose=0,
+        )
+        self.model.set_logger(configure(None, []))
+        # initial history: weights at their initial mean (0.5), no reward yet
+        first = np.concatenate([np.full(n_aux, 0.5), np.zeros(n_aux + 1)])
+        self.frames: deque[np.ndarray] = deque([first] * cfg.history, maxlen=cfg.history)
+        self.pending: dict[str, Any] | None = None  # transition waiting for its reward
+        self.current: dict[str, Any] | None = None  # transition of the running iteration
+        self.last_reward = 0.0
+        self.n_updates = 0
+        self.episode_step = 0
+        self.episode_start = True
+        self.last_train_stats: dict[str, float] = {}
+
+    # --- state ----------------------------------------------------------------------------------
+    def observation(self) -> np.ndarray:
+        """The teacher's current state, shape (H * (2K + 1),), float32."""
+        return np.clip(np.concatenate(self.frames), -10.0, 10.0).astype(np.float32)
+
+    def teacher_reward(self, stats: IterationStats) -> float:
+        """The teacher's reward for one iteration's statistics (see ``TeacherConfig.reward``)."""
+        raw = {
+            "primary_per_step": stats.primary_mean,
+            "primary_per_episode": stats.primary_per_episode,
+            "success_rate": stats.success_rate,
+        }[self.config.reward]
+        if np.isfinite(raw):
+            self.last_reward = float(raw) * self.config.reward_scale
+        return self.last_reward
+
+    # --- ask / tell -----------------------------------------------------------------------------
+    def ask(self) -> np.ndarray:
+        obs = self.observation()
+        with th.no_grad():
+            obs_t = th.as_tensor(obs[None], device=self.model.device)
+            action, value, log_prob = self.model.policy(obs_t)
+        action_np = action.cpu().numpy()[0]
+        self.current = {
+            "obs": obs,
+            "action": action_np,
+            "value": value,
+            "log_prob": log_prob,
+            "episode_start": self.episode_start,
+        }
+        self.episode_start = False
+        return action_to_weights(action_np)
+
+    def tell(self, stats: IterationStats) -> dict[str, float]:
+        if self.current is None:
+            raise RuntimeError("Teacher.tell() called before ask()")
+        super().tell(stats)
+        cfg = self.config
+        reward = self.teacher_reward(stats)
+        weights = action_to_weights(self.current["action"])
+        frame = np.concatenate([weights, [stats.primary_mean], stats.aux_means]).astype(np.float64)
+        frame[self.n_aux :] *= cfg.state_scale
+        self.frames.append(frame)
+        # with lag 1 the reward of this iteration belongs to the previous iteration's weights
+        if cfg.reward_lag == 0:
+            self._store(self.current, reward)
+        else:
+            if self.pending is not None:
+                self._store(self.pending, reward)
+            self.pending = self.current
+        self.current = None
+        self.episode_step += 1
+        if cfg.episode_length is not None and self.episode_step >= cfg.episode_length:
+            self.episode_step = 0
+            self.episode_start = True
+            self.frames.extend([self.frames[-1]] * cfg.history)
+        return self._log_values(reward)
+
+    def _store(self, transition: dict[str, Any], reward: float) -> None:
+        buf = self.model.rollout_buffer
+        buf.add(
+            transition["obs"][None],
+            transition["action"][None],
+            np.array([reward], dtype=np.float32),
+            np.array([transition["episode_start"]]),
+            transition["value"],
+            transition["log_prob"],
+        )
+        if buf.full:
+            self._update()
+
+    def _update(self) -> None:
+        """One PPO update of the teacher on its ``n_steps`` stored transitions."""
+        model, buf = self.model, self.model.rollout_buffer
+        next_obs = th.as_tensor(self.observation()[None], device=model.device)
+        with th.no_grad():
+            last_value = model.policy.predict_values(next_obs)
+        # a new teacher episode starting at the next step means no bootstrap across the boundary
+        buf.compute_returns_and_advantage(last_values=last_value, dones=np.array([self.episode_start]))
+        model._current_progress_remaining = 1.0
+        model.train()
+        buf.reset()
+        self.n_updates += 1
+        self.last_train_stats = {
+            k.split("/")[-1]: float(v)
+            for k, v in model.logger.name_to_value.items()
+            if k.startswith("train/")
+        }
+
+    def _log_values(self, reward: float) -> dict[str, float]:
+        policy = self.model.policy
+        with th.no_grad():
+            dist = policy.get_distribution(th.as_tensor(self.observation()[None], device=self.model.device))
+            mean = action_to_weights(dist.distribution.mean.cpu().numpy()[0])
+        out = {
+            "reward": reward,
+            "std": float(th.exp(policy.log_std.detach()).mean()),
+            "n_updates": float(self.n_updates),
+        }
+        out.update({f"mean_w{k}": float(m) for k, m in enumerate(mean)})
+        for key in ("value_loss", "policy_gradient_loss", "approx_kl", "explained_variance"):
+            if key in self.last_train_stats:
+                out[key] = self.last_train_stats[key]
+        return out
+
+    # --- checkpoint -----------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        buf = self.model.rollout_buffer
+        buffer_state = {
+            k: getattr(buf, k).copy()
+            for k in ("observations", "actions", "rewards", "episode_starts", "values", "log_probs")
+        }
+        buffer_state.update(pos=buf.pos, full=buf.full)
+        return copy.deepcopy({
+            **super().state_dict(),
+            "config": asdict(self.config),
+            "policy": self.model.policy.state_dict(),
+            "optimizer": self.model.policy.optimizer.state_dict(),
+            "buffer": buffer_state,
+            "frames": list(self.frames),
+            "pending": self.pending,
+            "current": self.current,
+            "last_reward": self.last_reward,
+            "n_updates": self.n_updates,
+            "model_n_updates": self.model._n_updates,
+            "episode_step": self.episode_step,
+            "episode_start": self.episode_start,
+            "last_train_stats": self.last_train_stats,
+        })
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        self.model.policy.load_state_dict(state["policy"])
+        self.model.policy.optimizer.load_state_dict(state["optimizer"])
+        buf = self.model.rollout_buffer
+        for k, v in state["buffer"].items():
+            setattr(buf, k, v.copy() if isinstance(v, np.ndarray) else v)
+        self.frames = deque(state["frames"], maxlen=self.config.history)
+        self.pending = copy.deepcopy(state["pending"])
+        self.current = copy.deepcopy(state["current"])
+        self.last_reward = state["last_reward"]
+        self.n_updates = state["n_updates"]
+        self.model._n_updates = state["model_n_updates"]
+        self.episode_step = state["episode_step"]
+        self.episode_start = state["episode_start"]
+        self.last_train_stats = state["last_train_stats"]

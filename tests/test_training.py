@@ -1,0 +1,116 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rtw.experiments import load_profile
+from rtw.training import Run, RunConfig, load_checkpoint, train
+
+TIME_COLUMNS = ["wall_s", "rollout_s"]
+
+
+def tiny_cfg(method="rtw", seed=0, **kw):
+    cfg = load_profile("smoke").run_config("tiny", method, seed)
+    cfg.total_timesteps = kw.pop("total_timesteps", 16 * 256)
+    cfg.checkpoint_every = kw.pop("checkpoint_every", 3)
+    for k, v in kw.items():
+        setattr(cfg, k, v)
+    return cfg
+
+
+def progress(folder):
+    return pd.read_csv(folder / "progress.csv").drop(columns=TIME_COLUMNS)
+
+
+@pytest.mark.parametrize("method", ["rtw", "rr"])
+def test_same_seed_same_progress(tmp_path, method):
+    a = train(tiny_cfg(method), tmp_path / "a")
+    b = train(tiny_cfg(method), tmp_path / "b")
+    pa, pb = progress(a.dir), progress(b.dir)
+    assert len(pa) == 16
+    pd.testing.assert_frame_equal(pa, pb)
+    w = pa[[c for c in pa.columns if c.startswith("w_")]].to_numpy()
+    assert np.all((w >= 0) & (w <= 1))
+    if method == "rr":
+        assert w.std(axis=0).min() > 0.1
+    c = train(tiny_cfg(method, seed=1), tmp_path / "c")
+    assert not progress(c.dir)[[c for c in pa.columns if c.startswith("w_")]].equals(pa.filter(like="w_"))
+    for folder in (a.dir, b.dir):
+        ev = json.loads((folder / "eval.json").read_text())
+        assert set(ev["summary"]) >= {"success_rate", "time_s", "dist_to_goal_m"}
+        assert json.loads((folder / "config.json").read_text())["method"] == method
+        assert "git_commit" in json.loads((folder / "provenance.json").read_text())
+
+
+def test_kill_and_resume_equals_uninterrupted(tmp_path):
+    full = train(tiny_cfg(), tmp_path / "full")
+    killed = Run(tiny_cfg(), tmp_path / "killed")
+    killed.train(stop_after_iterations=8)  # dies after iteration 8; last checkpoint at 6
+    assert len(pd.read_csv(tmp_path / "killed" / "progress.csv")) == 8
+    assert len(load_checkpoint(tmp_path / "killed" / "checkpoint.pt")["rows"]) == 6
+    resumed = train(tiny_cfg(), tmp_path / "killed")
+    pf, pr = progress(full.dir), progress(resumed.dir)
+    pd.testing.assert_frame_equal(pf, pr)
+    assert pr["timesteps"].iloc[-1] == 16 * 256
+    ef = json.loads((full.dir / "eval.json").read_text())["summary"]
+    er = json.loads((resumed.dir / "eval.json").read_text())["summary"]
+    assert ef == er
+
+
+def test_finished_run_is_not_retrained(tmp_path):
+    run = train(tiny_cfg("er"), tmp_path / "r")
+    mtime = (run.dir / "eval.json").stat().st_mtime_ns
+    train(tiny_cfg("er"), tmp_path / "r")
+    assert (run.dir / "eval.json").stat().st_mtime_ns == mtime
+
+
+def test_changed_config_in_same_folder_is_refused(tmp_path):
+    Run(tiny_cfg(), tmp_path / "r").train(stop_after_iterations=1)
+    with pytest.raises(ValueError, match="different config"):
+        Run(tiny_cfg(seed=3), tmp_path / "r").train()
+
+
+def test_corrupt_checkpoint_is_named(tmp_path):
+    bad = tmp_path / "checkpoint.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="corrupt"):
+        load_checkpoint(bad)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"method": "xx"}, "unknown method"), ({"task": "moon"}, "unknown task"), ({"total_timesteps": 0}, "total_timesteps")],
+)
+def test_bad_run_config(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        RunConfig(**kwargs)
+
+
+def test_bad_student_config():
+    with pytest.raises(ValueError, match="batch_size"):
+        RunConfig(student={"n_envs": 2, "n_steps": 8, "batch_size": 64})
+    with pytest.raises(TypeError):
+        RunConfig(student={"n_envz": 2})
+
+
+def test_teacher_learns_known_best_weights_on_tiny_task(tmp_path):
+    """On the tiny task the lure term is harmful and progress helpful: RTW must learn that."""
+    cfg = RunConfig(
+        task="tiny",
+        method="rtw",
+        seed=1,
+        total_timesteps=100_000,
+        student={"n_envs": 16, "n_steps": 32, "batch_size": 128, "n_epochs": 4, "net_arch": [32, 32],
+                 "learning_rate": 1e-3},
+        teacher={"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3},
+        eval={"every_iterations": 0, "final_instances": 16, "max_envs": 16},
+        checkpoint_every=1000,
+    )
+    run = Run(cfg, tmp_path / "rtw")
+    run.train()
+    df = pd.read_csv(tmp_path / "rtw" / "progress.csv")
+    last = df.tail(40)
+    w_prog, w_lure = last["teacher_mean_w0"].mean(), last["teacher_mean_w1"].mean()
+    assert w_lure < w_prog - 0.2, (w_prog, w_lure)
+    assert w_lure < 0.4
