@@ -22,7 +22,12 @@ def test_expert_weights_default_to_ones_and_paper_sizes():
 
 @pytest.mark.parametrize(
     "w, match",
-    [([1.0, 1.0], "shape"), ([0.5, 1.5, 0.0], r"\[0, 1\]"), ([0.5, np.nan, 0.0], "finite"), ([-0.1, 0, 0], r"\[0, 1\]")],
+    [
+        ([1.0, 1.0], "shape"),
+        ([0.5, 1.5, 0.0], r"\[0, 1\]"),
+        ([0.5, np.nan, 0.0], "finite"),
+        ([-0.1, 0, 0], r"\[0, 1\]"),
+    ],
 )
 def test_bad_weights_are_named(w, match):
     with pytest.raises(ValueError, match=match):

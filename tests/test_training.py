@@ -80,7 +80,11 @@ def test_corrupt_checkpoint_is_named(tmp_path):
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"method": "xx"}, "unknown method"), ({"task": "moon"}, "unknown task"), ({"total_timesteps": 0}, "total_timesteps")],
+    [
+        ({"method": "xx"}, "unknown method"),
+        ({"task": "moon"}, "unknown task"),
+        ({"total_timesteps": 0}, "total_timesteps"),
+    ],
 )
 def test_bad_run_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -101,8 +105,14 @@ def test_teacher_learns_known_best_weights_on_tiny_task(tmp_path):
         method="rtw",
         seed=1,
         total_timesteps=100_000,
-        student={"n_envs": 16, "n_steps": 32, "batch_size": 128, "n_epochs": 4, "net_arch": [32, 32],
-                 "learning_rate": 1e-3},
+        student={
+            "n_envs": 16,
+            "n_steps": 32,
+            "batch_size": 128,
+            "n_epochs": 4,
+            "net_arch": [32, 32],
+            "learning_rate": 1e-3,
+        },
         teacher={"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3},
         eval={"every_iterations": 0, "final_instances": 16, "max_envs": 16},
         checkpoint_every=1000,

@@ -93,8 +93,12 @@ def test_teacher_state_roundtrip_continues_identically():
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"reward": "fun"}, "teacher reward"), ({"n_steps": 0}, "n_steps"), ({"reward_lag": 2}, "reward_lag"),
-     ({"batch_size": 20, "n_steps": 10}, "batch_size")],
+    [
+        ({"reward": "fun"}, "teacher reward"),
+        ({"n_steps": 0}, "n_steps"),
+        ({"reward_lag": 2}, "reward_lag"),
+        ({"batch_size": 20, "n_steps": 10}, "batch_size"),
+    ],
 )
 def test_bad_teacher_config(kwargs, match):
     with pytest.raises(ValueError, match=match):

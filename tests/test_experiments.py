@@ -1,0 +1,128 @@
+import json
+
+import pandas as pd
+import pytest
+
+from rtw import experiments
+from rtw.experiments import Job, job_state, load_profile, sweep
+from rtw.results import aggregate, bootstrap_ci, final_table, iqm, progress_table, steps_to_threshold, threshold_summary
+
+
+def test_smoke_sweep_runs_end_to_end_and_resumes_only_missing(tmp_path):
+    profile = load_profile("smoke")
+    jobs = profile.jobs()
+    assert {(j.task, j.method) for j in jobs} >= {("tiny", m) for m in ("er", "rr", "rtw", "schedule")}
+    # a "killed" sweep: only half of the runs finished
+    first = jobs[: len(jobs) // 2]
+    lines = []
+    sweep("smoke", tmp_path, workers=1, only=first, echo=lines.append)
+    assert all(job_state(j, tmp_path, "smoke") == "done" for j in first)
+    stamps = {j: (j.folder(tmp_path, "smoke") / "eval.json").stat().st_mtime_ns for j in first}
+    lines.clear()
+    results = sweep("smoke", tmp_path, workers=2, echo=lines.append)
+    assert len(results) == len(jobs) - len(first)
+    assert all("error" not in r for r in results), results
+    assert all(job_state(j, tmp_path, "smoke") == "done" for j in jobs)
+    assert all((j.folder(tmp_path, "smoke") / "eval.json").stat().st_mtime_ns == stamps[j] for j in first)
+    assert sweep("smoke", tmp_path, echo=lines.append) == []
+    assert "nothing to do" in lines[-1]
+    final = final_table(tmp_path, "smoke")
+    assert len(final) == len(jobs)
+    assert {"task", "method", "seed", "success_rate", "time_s"} <= set(final.columns)
+    prog = progress_table(tmp_path, "smoke")
+    assert {"iteration", "timesteps", "w_progress", "w_lure", "eval_success_rate"} <= set(prog.columns)
+
+
+def test_status_reports_partial(tmp_path):
+    job = Job("tiny", "er", 0)
+    assert job_state(job, tmp_path, "smoke") == "missing"
+    job.folder(tmp_path, "smoke").mkdir(parents=True)
+    (job.folder(tmp_path, "smoke") / "progress.csv").write_text("iteration\n0\n")
+    assert job_state(job, tmp_path, "smoke") == "partial"
+
+
+def test_bad_profiles_are_named(tmp_path):
+    with pytest.raises(ValueError, match="unknown profile 'fast'"):
+        load_profile("fast")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        '[sweep]\ntasks=["tiny"]\nmethods=["er"]\nseeds=[0]\n[tiny]\ntotal_timesteps=10\n[tiny.student]\nn_envz=3\n'
+    )
+    with pytest.raises(ValueError, match=r"unknown keys in \[tiny.student\]: \['n_envz'\]"):
+        load_profile(bad)
+    bad.write_text('[sweep]\ntasks=["tiny"]\nmethods=["er"]\nseeds=[0]\n[tiny]\ntotal_timesteps=-5\n')
+    with pytest.raises(ValueError, match="total_timesteps"):
+        load_profile(bad)
+    bad.write_text('[sweep]\ntasks=["tiny"]\nmethods=["magic"]\nseeds=[0]\n[tiny]\n')
+    with pytest.raises(ValueError, match="unknown methods"):
+        load_profile(bad)
+    bad.write_text("[sweep\n")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_profile(bad)
+
+
+def test_statistics_match_hand_computation():
+    final = pd.DataFrame(
+        {
+            "task": ["nav"] * 5 + ["nav"] * 4,
+            "method": ["er"] * 5 + ["rtw"] * 4,
+            "seed": list(range(5)) + list(range(4)),
+            "success_rate": [0.5, 0.6, 0.7, 0.8, 0.9, 0.1, 0.2, 0.3, 1.0],
+        }
+    )
+    agg = aggregate(final, ["success_rate"]).set_index("method")
+    assert agg.loc["er", "success_rate_mean"] == pytest.approx(0.7)
+    assert agg.loc["er", "success_rate_std"] == pytest.approx(0.158113883, rel=1e-6)
+    assert agg.loc["er", "success_rate_iqm"] == pytest.approx(0.7)  # middle three of five
+    assert agg.loc["rtw", "success_rate_iqm"] == pytest.approx(0.25)  # middle two of four
+    assert agg.loc["er", "n_seeds"] == 5
+    low, high = agg.loc["er", "success_rate_ci_low"], agg.loc["er", "success_rate_ci_high"]
+    assert 0.5 <= low <= 0.7 <= high <= 0.9
+    assert iqm([1.0, 2.0, 3.0, 100.0]) == pytest.approx(2.5)
+    assert bootstrap_ci([0.3, 0.3, 0.3]) == (0.3, 0.3)
+    prog = pd.DataFrame(
+        {
+            "task": "nav",
+            "method": ["er"] * 4 + ["rr"] * 4,
+            "seed": 0,
+            "timesteps": [100, 200, 300, 400] * 2,
+            "eval_success_rate": [0.1, 0.85, 0.7, 0.9, 0.1, 0.2, 0.3, 0.4],
+        }
+    )
+    hits = steps_to_threshold(prog, 0.8).set_index("method")
+    assert hits.loc["er", "steps"] == 200
+    assert pd.isna(hits.loc["rr", "steps"])
+    summary = threshold_summary(steps_to_threshold(prog, 0.8)).set_index("method")
+    assert summary.loc["er", "n_reached"] == 1 and summary.loc["rr", "n_reached"] == 0
+
+
+def test_cli_train_and_status(tmp_path, capsys):
+    from rtw.cli import main
+
+    assert (
+        main(
+            [
+                "train",
+                "--task",
+                "tiny",
+                "--method",
+                "er",
+                "--seed",
+                "0",
+                "--profile",
+                "smoke",
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["task"] == "tiny" and 0 <= summary["success_rate"] <= 1
+    assert main(["status", "--profile", "smoke", "--out", str(tmp_path)]) == 0
+    assert "done     tiny/er/seed0" in capsys.readouterr().out
+    assert main(["train", "--task", "tiny", "--method", "nope", "--profile", "smoke", "--out", str(tmp_path)]) == 2
+    assert "unknown method" in capsys.readouterr().err
+    assert main(["evaluate", str(tmp_path / "missing")]) == 2
+    assert experiments.PROFILES
