@@ -54,7 +54,8 @@ def test_teacher_weights_in_bounds_and_it_updates():
         log = t.tell(stats(p=0.01 * i, aux=(0.1, -0.2, 0.3)))
     assert t.n_updates == 2  # 11 completed transitions with reward lag 1 -> 2 updates of 4
     assert log["reward"] == pytest.approx(0.11 * 25)
-    assert any(not np.allclose(a.numpy(), b.detach().numpy()) for a, b in zip(before, t.model.policy.parameters()))
+    after = list(t.model.policy.parameters())
+    assert any(not np.allclose(a.numpy(), b.detach().numpy()) for a, b in zip(before, after, strict=True))
     np.testing.assert_allclose(action_to_weights(np.array([-3.0, 0.0, 1.0])), [0.0, 0.5, 1.0])
 
 
@@ -77,7 +78,7 @@ def test_teacher_state_roundtrip_continues_identically():
     state = t.state_dict()
     rng, np_rng = torch.get_rng_state(), np.random.get_state()  # noqa: NPY002
     a = []
-    for i in range(5):
+    for _ in range(5):
         a.append(t.ask())
         t.tell(stats(p=0.3, aux=(0.0, 0.1)))
     t2 = Teacher(2, cfg, seed=5)
@@ -85,7 +86,7 @@ def test_teacher_state_roundtrip_continues_identically():
     torch.set_rng_state(rng)
     np.random.set_state(np_rng)  # noqa: NPY002
     b = []
-    for i in range(5):
+    for _ in range(5):
         b.append(t2.ask())
         t2.tell(stats(p=0.3, aux=(0.0, 0.1)))
     np.testing.assert_allclose(a, b, rtol=1e-6)
