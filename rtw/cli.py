@@ -12,9 +12,7 @@ DEFAULT_PROFILE = os.environ.get("RTW_PROFILE", "quick")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="rtw", description="Reward Training Wheels: train, sweep, evaluate, plot."
-    )
+    p = argparse.ArgumentParser(prog="rtw", description="Reward Training Wheels: train, sweep, evaluate, plot.")
     sub = p.add_subparsers(dest="command", required=True)
 
     t = sub.add_parser("train", help="train one run (resumes a partial run in the same folder)")

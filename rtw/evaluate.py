@@ -142,9 +142,10 @@ class PeriodicEvaluator:
         return iteration % self.every == 0 or iteration == n_iterations - 1
 
     def __call__(self, model: Any, env: VecEnv) -> dict[str, float]:
-        episodes = evaluate_controller(
-            self.task, PolicyController(model), self.instances, self.env_overrides, self.max_envs
-        )
+        from rtw.training import obs_normalizer
+
+        controller = PolicyController(model, obs_normalizer=obs_normalizer(env))
+        episodes = evaluate_controller(self.task, controller, self.instances, self.env_overrides, self.max_envs)
         return {f"eval_{k}": v for k, v in summarize(self.task, episodes).items()}
 
 
@@ -156,11 +157,18 @@ def periodic_evaluator(cfg: Any) -> PeriodicEvaluator | None:
     return PeriodicEvaluator(cfg.task, e.every_iterations, range(e.periodic_instances), cfg.env, e.max_envs)
 
 
-def final_evaluation(cfg: Any, model: Any, env: VecEnv | None = None) -> dict[str, Any]:
-    """Final evaluation of a trained student on the full held-out set: summary and every episode."""
-    episodes = evaluate_controller(
-        cfg.task, PolicyController(model), range(cfg.eval.final_instances), cfg.env, cfg.eval.max_envs
-    )
+def final_evaluation(
+    cfg: Any, model: Any, env: VecEnv | None = None, checkpoint: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Final evaluation of a trained student on the full held-out set: summary and every episode.
+
+    :param env: the training env (for its frozen observation normalisation, if any).
+    :param checkpoint: a loaded checkpoint, for the normalisation when ``env`` is not given.
+    """
+    from rtw.training import obs_normalizer
+
+    controller = PolicyController(model, obs_normalizer=obs_normalizer(env, checkpoint))
+    episodes = evaluate_controller(cfg.task, controller, range(cfg.eval.final_instances), cfg.env, cfg.eval.max_envs)
     return {
         "task": cfg.task,
         "method": cfg.method,
@@ -185,7 +193,8 @@ def evaluate_run(run_dir: Path) -> dict[str, Any]:
     if not config_path.exists() or not ckpt_path.exists():
         raise FileNotFoundError(f"{run_dir} is not a run folder (needs config.json and checkpoint.pt)")
     cfg = RunConfig(**json.loads(config_path.read_text()))
-    model = PPO.load(io.BytesIO(load_checkpoint(ckpt_path)["student"]), device="cpu")
-    result = final_evaluation(cfg, model)
+    checkpoint = load_checkpoint(ckpt_path)
+    model = PPO.load(io.BytesIO(checkpoint["student"]), device="cpu")
+    result = final_evaluation(cfg, model, checkpoint=checkpoint)
     write_json(run_dir / "eval.json", result)
     return result

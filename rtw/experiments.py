@@ -202,9 +202,7 @@ def sweep(
     profile = load_profile(profile_name)
     out = Path(out)
     todo = [
-        j
-        for j in (list(only) if only is not None else profile.jobs())
-        if job_state(j, out, profile.name) != "done"
+        j for j in (list(only) if only is not None else profile.jobs()) if job_state(j, out, profile.name) != "done"
     ]
     results: list[dict[str, Any]] = []
     if not todo:

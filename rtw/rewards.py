@@ -65,8 +65,7 @@ class RewardSpec:
         arr = np.asarray(w, dtype=np.float64)
         if arr.shape != (self.n_aux,):
             raise ValueError(
-                f"weights must have shape ({self.n_aux},) for auxiliary terms {self.auxiliary}, "
-                f"got shape {arr.shape}"
+                f"weights must have shape ({self.n_aux},) for auxiliary terms {self.auxiliary}, got shape {arr.shape}"
             )
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"weights must be finite, got {arr.tolist()}")

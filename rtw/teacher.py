@@ -93,9 +93,7 @@ class TeacherConfig:
             if getattr(self, name) < 1:
                 raise ValueError(f"teacher {name} must be >= 1, got {getattr(self, name)}")
         if self.batch_size is not None and not 1 <= self.batch_size <= self.n_steps:
-            raise ValueError(
-                f"teacher batch_size must be in [1, n_steps={self.n_steps}], got {self.batch_size}"
-            )
+            raise ValueError(f"teacher batch_size must be in [1, n_steps={self.n_steps}], got {self.batch_size}")
         if self.episode_length is not None and self.episode_length < 1:
             raise ValueError(f"teacher episode_length must be >= 1 or None, got {self.episode_length}")
         if not (0.0 <= self.gamma <= 1.0 and 0.0 <= self.gae_lambda <= 1.0):
@@ -252,9 +250,7 @@ class Teacher(WeightSource):
         buf.reset()
         self.n_updates += 1
         self.last_train_stats = {
-            k.split("/")[-1]: float(v)
-            for k, v in model.logger.name_to_value.items()
-            if k.startswith("train/")
+            k.split("/")[-1]: float(v) for k, v in model.logger.name_to_value.items() if k.startswith("train/")
         }
 
     def _log_values(self, reward: float) -> dict[str, float]:
@@ -281,22 +277,24 @@ class Teacher(WeightSource):
             for k in ("observations", "actions", "rewards", "episode_starts", "values", "log_probs")
         }
         buffer_state.update(pos=buf.pos, full=buf.full)
-        return copy.deepcopy({
-            **super().state_dict(),
-            "config": asdict(self.config),
-            "policy": self.model.policy.state_dict(),
-            "optimizer": self.model.policy.optimizer.state_dict(),
-            "buffer": buffer_state,
-            "frames": list(self.frames),
-            "pending": self.pending,
-            "current": self.current,
-            "last_reward": self.last_reward,
-            "n_updates": self.n_updates,
-            "model_n_updates": self.model._n_updates,
-            "episode_step": self.episode_step,
-            "episode_start": self.episode_start,
-            "last_train_stats": self.last_train_stats,
-        })
+        return copy.deepcopy(
+            {
+                **super().state_dict(),
+                "config": asdict(self.config),
+                "policy": self.model.policy.state_dict(),
+                "optimizer": self.model.policy.optimizer.state_dict(),
+                "buffer": buffer_state,
+                "frames": list(self.frames),
+                "pending": self.pending,
+                "current": self.current,
+                "last_reward": self.last_reward,
+                "n_updates": self.n_updates,
+                "model_n_updates": self.model._n_updates,
+                "episode_step": self.episode_step,
+                "episode_start": self.episode_start,
+                "last_train_stats": self.last_train_stats,
+            }
+        )
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         super().load_state_dict(state)

@@ -79,6 +79,9 @@ class StudentConfig:
     """Initial log std of the Gaussian policy."""
     normalize_reward: bool = False
     """Wrap the shaped reward in ``VecNormalize(norm_reward=True)`` (for +1000 goal bonuses)."""
+    normalize_obs: bool = False
+    """Normalise observations with running statistics (``VecNormalize(norm_obs=True)``); the
+    statistics are saved in the checkpoint and applied, frozen, in evaluation."""
     vec: str = "dummy"
     """``"dummy"`` (one process) or ``"subproc"`` (one process per env; PyBullet tasks only)."""
 
@@ -187,13 +190,18 @@ def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
 
 def make_student_env(cfg: RunConfig) -> tuple[VecEnv, RewardWeighting, VecEnv]:
     """``(outer, weighting, raw)``: the raw task env, ``VecMonitor`` inside the weighting wrapper,
-    and ``VecNormalize`` outside it if ``normalize_reward``."""
+    and ``VecNormalize`` outside it if ``normalize_reward`` or ``normalize_obs``."""
     extra = {"vec": cfg.student.vec} if cfg.task == "offroad" else {}
     raw = envs.make(cfg.task, cfg.student.n_envs, cfg.seed, split="train", **cfg.env, **extra)
     weighting = RewardWeighting(VecMonitor(raw), envs.reward_spec(cfg.task))
     outer: VecEnv = weighting
-    if cfg.student.normalize_reward:
-        outer = VecNormalize(weighting, norm_obs=False, norm_reward=True, gamma=cfg.student.gamma)
+    if cfg.student.normalize_reward or cfg.student.normalize_obs:
+        outer = VecNormalize(
+            weighting,
+            norm_obs=cfg.student.normalize_obs,
+            norm_reward=cfg.student.normalize_reward,
+            gamma=cfg.student.gamma,
+        )
     return outer, weighting, raw
 
 
@@ -333,13 +341,7 @@ class WeightCallback(BaseCallback):
         row.update({f"teacher_{k}": v for k, v in log.items()})
         for key, value in row.items():
             if key not in ("iteration", "timesteps") and np.isfinite(value):
-                ns = (
-                    "weights"
-                    if key.startswith("w_")
-                    else "teacher"
-                    if key.startswith("teacher_")
-                    else "student"
-                )
+                ns = "weights" if key.startswith("w_") else "teacher" if key.startswith("teacher_") else "student"
                 self.logger.record(f"{ns}/{key.removeprefix('teacher_')}", value)
         self.on_iteration_end(row)
 
@@ -378,8 +380,7 @@ class Run:
             saved = json.loads(config_path.read_text())
             if saved != json.loads(json.dumps(cfg.to_dict(), default=_json_default)):
                 raise ValueError(
-                    f"run folder {self.dir} holds a run with a different config; "
-                    "use another --out folder or delete it"
+                    f"run folder {self.dir} holds a run with a different config; use another --out folder or delete it"
                 )
         write_json(config_path, cfg.to_dict())
         env, weighting, raw = make_student_env(cfg)
@@ -407,9 +408,7 @@ class Run:
         if self.progress_bar:
             from tqdm.auto import tqdm
 
-            bar = tqdm(
-                total=cfg.n_iterations, initial=len(self.rows), desc=f"{cfg.task}/{cfg.method}/s{cfg.seed}"
-            )
+            bar = tqdm(total=cfg.n_iterations, initial=len(self.rows), desc=f"{cfg.task}/{cfg.method}/s{cfg.seed}")
         started_at = len(self.rows)
         t_start = time.perf_counter()
         wall_offset = self.rows[-1]["wall_s"] if self.rows else 0.0
@@ -463,11 +462,10 @@ class Run:
             "source": source.state_dict(),
             "rows": self.rows,
             "rng": _get_rng_state(),
-            "monitor": {
-                k: getattr(monitor, k) for k in ("episode_returns", "episode_lengths", "episode_count")
-            },
+            "monitor": {k: getattr(monitor, k) for k in ("episode_returns", "episode_lengths", "episode_count")},
             "env": raw.state_dict() if hasattr(raw, "state_dict") else None,
             "normalize": _normalize_state(env),
+            "student_cfg": asdict(self.cfg.student),
         }
         data = io.BytesIO()
         th.save(state, data)
@@ -487,7 +485,7 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
 
 def _normalize_state(env: VecEnv) -> dict[str, Any] | None:
     if isinstance(env, VecNormalize):
-        return {"ret_rms": env.ret_rms, "returns": env.returns}
+        return {"ret_rms": env.ret_rms, "returns": env.returns, "obs_rms": env.obs_rms}
     return None
 
 
@@ -500,6 +498,33 @@ def _restore_env_state(env: VecEnv, weighting: RewardWeighting, raw: VecEnv, ckp
     if ckpt["normalize"] is not None and isinstance(env, VecNormalize):
         env.ret_rms = ckpt["normalize"]["ret_rms"]
         env.returns = ckpt["normalize"]["returns"]
+        env.obs_rms = ckpt["normalize"]["obs_rms"]
+
+
+def obs_normalizer(env: VecEnv | None, checkpoint: dict[str, Any] | None = None):
+    """A frozen observation normaliser (callable) of a run, or ``None`` if it trains on raw observations.
+
+    :param env: the live training env (its ``VecNormalize`` statistics are used as they are now).
+    :param checkpoint: a loaded checkpoint, used when no live env is given.
+    """
+    rms, clip, eps = None, 10.0, 1e-8
+    if isinstance(env, VecNormalize):
+        if not env.norm_obs:
+            return None
+        rms, clip, eps = env.obs_rms, env.clip_obs, env.epsilon
+    elif checkpoint is not None and checkpoint.get("normalize") is not None:
+        cfg = checkpoint.get("student_cfg", {})
+        if not cfg.get("normalize_obs", False):
+            return None
+        rms = checkpoint["normalize"]["obs_rms"]
+    if rms is None:
+        return None
+    mean, var = np.array(rms.mean), np.array(rms.var)
+
+    def normalize(obs: np.ndarray) -> np.ndarray:
+        return np.clip((obs - mean) / np.sqrt(var + eps), -clip, clip).astype(np.float32)
+
+    return normalize
 
 
 def _get_rng_state() -> dict[str, Any]:

@@ -1,0 +1,90 @@
+"""Task calibration: the straight-at-goal heuristic at fixed speeds on the held-out terrains.
+
+The off-road task must need learning: at the default difficulty, steering straight at the goal at
+1, 2, 3 or 4 m/s should succeed on at most half of the 30 held-out terrains. Also prints how
+often each penalty term fires (share of steps) and the failure modes.
+
+    python benchmarks/offroad_calibration.py [--difficulty 1.0] [--n 30] [--speeds 1 2 3 4]
+
+Last stdout line: JSON ``{"difficulty", "n_terrains", "success": {speed: rate}, "max_success", ...}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from rtw.envs.offroad import EVAL_INSTANCES, OffroadConfig, OffroadEnv
+
+
+def straight_at_goal(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.ndarray:
+    """Steer at the goal (from the observation's goal entry), hold ``speed`` m/s."""
+    k = cfg.patch_shape[0] * cfg.patch_shape[1]
+    angle = np.arctan2(obs[k + 1], obs[k])
+    return np.array([np.clip(angle / cfg.max_steer, -1, 1), 2 * speed / cfg.v_max - 1])
+
+
+def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
+    env = OffroadEnv(cfg, split="eval", instances=list(range(n)))
+    metrics, fires, steps = [], {"stall": 0, "tilt": 0}, 0
+    for _ in range(n):
+        obs, _ = env.reset()
+        while True:
+            obs, _, term, trunc, info = env.step(straight_at_goal(obs, speed, cfg))
+            steps += 1
+            for k in fires:
+                fires[k] += info[f"reward_{k}"] != 0
+            if term or trunc:
+                metrics.append(info["metrics"])
+                break
+    env.close()
+    mean = {k: float(np.mean([m[k] for m in metrics])) for k in metrics[0]}
+    return {
+        "speed": speed,
+        "success": mean["success"],
+        "rollover": mean["rollover"],
+        "stuck": mean["stuck"],
+        "timeout": mean["timeout"],
+        "out_of_bounds": mean["out_of_bounds"],
+        "abs_roll_deg": mean["abs_roll_deg_mean"],
+        "abs_pitch_deg": mean["abs_pitch_deg_mean"],
+        "stall_fire": fires["stall"] / steps,
+        "tilt_fire": fires["tilt"] / steps,
+        "steps": steps,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--difficulty", type=float, default=OffroadConfig.difficulty)
+    ap.add_argument("--n", type=int, default=EVAL_INSTANCES)
+    ap.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0])
+    args = ap.parse_args()
+    cfg = OffroadConfig(difficulty=args.difficulty)
+    t0 = time.time()
+    rows = []
+    for v in args.speeds:
+        r = run(v, args.n, cfg)
+        rows.append(r)
+        print(
+            f"v={v:.1f} m/s  success {r['success']:.2f}  rollover {r['rollover']:.2f}  stuck {r['stuck']:.2f}  "
+            f"timeout {r['timeout']:.2f}  out {r['out_of_bounds']:.2f}  |roll| {r['abs_roll_deg']:.1f}°  "
+            f"|pitch| {r['abs_pitch_deg']:.1f}°  stall fires {r['stall_fire']:.2f}  tilt fires {r['tilt_fire']:.2f}"
+        )
+    print(f"difficulty {args.difficulty}, {args.n} held-out terrains, {time.time() - t0:.0f} s")
+    out = {
+        "difficulty": args.difficulty,
+        "n_terrains": args.n,
+        "success": {str(r["speed"]): r["success"] for r in rows},
+        "max_success": max(r["success"] for r in rows),
+        "tilt_fire": {str(r["speed"]): round(r["tilt_fire"], 3) for r in rows},
+        "stall_fire": {str(r["speed"]): round(r["stall_fire"], 3) for r in rows},
+    }
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

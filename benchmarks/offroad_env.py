@@ -1,0 +1,118 @@
+"""Throughput of the off-road env and flat-ground tilt noise.
+
+Control steps per second (wall clock, and per CPU-second of the env processes) of the whole env
+(physics, observation, reward, resets) driven by the straight-at-goal heuristic at 3 m/s on the
+default terrain, for one env in this process and for two envs in two subprocesses
+(``SubprocVecEnv``); the ratio is the 2-process scaling. Then the roll/pitch noise of the car
+driving at 4 m/s on flat terrain (difficulty 0): the 99th percentile of max(|roll|, |pitch|) over
+steps after the first 0.5 s of each episode (acceleration excluded).
+
+    python benchmarks/offroad_env.py [--steps 3000]
+
+Last stdout line: JSON ``{"steps_per_s_1proc", "scaling_2proc", "flat_tilt_deg", "physics_hz", ...}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from rtw.envs.offroad import OffroadConfig, make_vec  # noqa: E402
+
+
+def heuristic(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.ndarray:
+    """Straight-at-goal actions for a batch of observations."""
+    k = cfg.patch_shape[0] * cfg.patch_shape[1]
+    angle = np.arctan2(obs[:, k + 1], obs[:, k])
+    a = np.empty((obs.shape[0], 2), dtype=np.float32)
+    a[:, 0] = np.clip(angle / cfg.max_steer, -1, 1)
+    a[:, 1] = 2 * speed / cfg.v_max - 1
+    return a
+
+
+def _proc_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` (Linux /proc)."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def throughput(n_envs: int, vec: str, steps: int, cfg: OffroadConfig) -> tuple[float, float, int]:
+    """Control steps per wall-clock second and per CPU second of the env processes, and episodes done."""
+    venv = make_vec(n_envs, seed=0, split="train", vec=vec)
+    pids = [proc.pid for proc in venv.processes] if vec == "subproc" else [os.getpid()]
+    obs = venv.reset()
+    for _ in range(20):  # warm-up
+        obs, _, _, _ = venv.step(heuristic(obs, 3.0, cfg))
+    cpu0 = sum(_proc_cpu_s(pid) for pid in pids)
+    t0, episodes = time.perf_counter(), 0
+    n_iter = steps // n_envs
+    for _ in range(n_iter):
+        obs, _, dones, _ = venv.step(heuristic(obs, 3.0, cfg))
+        episodes += int(dones.sum())
+    wall = time.perf_counter() - t0
+    cpu = sum(_proc_cpu_s(pid) for pid in pids) - cpu0
+    venv.close()
+    return n_iter * n_envs / wall, n_iter * n_envs / max(cpu, 1e-9), episodes
+
+
+def flat_tilt(episodes: int, cfg: OffroadConfig) -> tuple[float, float]:
+    """p99 and max of max(|roll|, |pitch|) (degrees) at 4 m/s on flat terrain, after 0.5 s."""
+    venv = make_vec(1, seed=0, split="eval", instances=list(range(episodes)), difficulty=0.0)
+    obs = venv.reset()
+    tilts, done_eps, t = [], 0, 0
+    k = cfg.patch_shape[0] * cfg.patch_shape[1]
+    while done_eps < episodes:
+        obs, _, dones, _ = venv.step(heuristic(obs, 4.0, cfg))
+        t += 1
+        if dones[0]:
+            done_eps, t = done_eps + 1, 0
+        elif t > 5:
+            tilts.append(np.rad2deg(np.max(np.abs(obs[0, k + 2 : k + 4]))))
+    venv.close()
+    return float(np.percentile(tilts, 99)), float(np.max(tilts))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=3000)
+    args = ap.parse_args()
+    cfg = OffroadConfig()
+    print(f"load before: {os.getloadavg()}")
+    print(
+        f"physics {cfg.physics_hz} Hz, {cfg.substeps} substeps per 0.1 s control step, "
+        f"solver iterations {cfg.solver_iterations}, soft wheel contacts k={cfg.contact_stiffness:g}, "
+        f"d={cfg.contact_damping:g}"
+    )
+    r1, c1, e1 = throughput(1, "dummy", args.steps, cfg)
+    print(f"1 env, 1 process: {r1:.0f} control steps/s wall, {c1:.0f} per CPU-second ({e1} episodes)")
+    r2, c2, e2 = throughput(2, "subproc", 2 * args.steps, cfg)
+    print(
+        f"2 envs, 2 subprocesses: {r2:.0f} control steps/s wall total, {c2:.0f} per CPU-second of the workers "
+        f"({e2} episodes); wall scaling {r2 / r1:.2f}x (2.0x at best; the 2 cores are shared, see load)"
+    )
+    p99, mx = flat_tilt(10, cfg)
+    print(f"flat ground at 4 m/s: |tilt| p99 {p99:.2f} deg, max {mx:.2f} deg")
+    print(f"load after: {os.getloadavg()}")
+    print(
+        json.dumps(
+            {
+                "steps_per_s_1proc": round(r1, 1),
+                "scaling_2proc": round(r2 / r1, 3),
+                "flat_tilt_deg": round(p99, 3),
+                "physics_hz": cfg.physics_hz,
+                "steps_per_cpu_s_1proc": round(c1, 1),
+                "load_1min": round(os.getloadavg()[0], 2),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

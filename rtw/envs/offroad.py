@@ -1,0 +1,597 @@
+"""Off-road mobility on vertically challenging terrain (paper, section IV-A), on PyBullet.
+
+A 1/10-scale car (``racecar/racecar.urdf`` from ``pybullet_data``: wheelbase 0.325 m, wheel radius
+0.05 m) drives from a spawn pad to a goal ~10 m away across a procedural heightfield
+(:mod:`rtw.envs.terrain`) with slopes, roughness and rocks, without rolling over or getting stuck.
+Each env owns one PyBullet client in ``p.DIRECT`` mode (GUI only on request).
+
+Control at 10 Hz (``control_dt`` = 0.1 s) over ``physics_hz`` physics steps; action
+``Box(-1, 1, (2,))``: ``steer = a0 * max_steer`` (rad, front wheels, position-controlled) and
+``speed_cmd = (a1 + 1) * v_max / 2`` (m/s, all four wheels velocity-controlled with a torque limit).
+Actions are clipped to [-1, 1]; a NaN or inf action raises ``ValueError`` naming the env index.
+
+Observation (float32, flat): the elevation patch in the vehicle frame (heights relative to the
+ground under the car, metres, clipped to ``±patch_clip_m``; ``patch_shape`` points over
+``patch_forward_m`` × ``patch_lateral_m``), goal position in the vehicle's heading frame divided by
+``goal_scale_m`` (clipped to ±4), roll and pitch (rad), forward speed / ``v_max``, last action.
+
+Reward terms (``info["reward_<term>"]``, coefficients of the paper, the env's reward is their sum):
+
+- ``goal``: +1000 on the step that reaches the goal (within ``goal_radius_m``);
+- ``progress``: +5 per metre of distance to the goal gained during the step (negative when receding);
+- ``speed``: +1 × (forward speed clipped to [0, v_max]) / v_max, **per second** of driving;
+- ``stall``: -0.5 per second while the step's progress rate is below ``stall_speed_mps``;
+- ``tilt``: -0.5 per second while |roll| or |pitch| exceeds ``tilt_threshold_deg``.
+
+"Per second" terms are multiplied by the control period (0.1 s) on every step, so that their sum
+over an episode does not depend on the control rate, and circling for the speed term (at most
++0.1 per step) never pays against progress (+2 per step at 4 m/s straight at the goal).
+
+Episode ends at the goal (success), at a rollover (body up-axis tilted beyond ``rollover_deg``),
+when stuck (the best distance to the goal has not improved by ``stuck_progress_m`` for
+``stuck_time_s``), when the car leaves the map, or at the timeout ``max_time_s`` (truncation:
+``info["TimeLimit.truncated"] = True``).
+
+Physics: 100 Hz (10 substeps per control step, 10 solver iterations), wheels with soft contacts
+(stiffness 1e4 N/m, damping 2e2 N·s/m) and smooth implicit cylinders (``URDF_USE_IMPLICIT_CYLINDER``;
+the default mesh wheels are polygons), and a 5 cm collision margin on the heightfield, which rounds
+its triangle edges. Measured here (``benchmarks/offroad_env.py`` and issue 4): at 4 m/s on flat
+terrain the p99 tilt noise is ~1.3 deg, against ~4 deg without the margin and 7-8 deg with mesh
+wheels; 240 Hz would cost ~2.4x the CPU time. The contact surface lies ``terrain_margin_m`` above
+the NumPy terrain; slopes, roll and pitch are unaffected.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pybullet as p
+import pybullet_data
+from pybullet_utils import bullet_client
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from rtw.envs.terrain import Terrain, TerrainConfig
+from rtw.rewards import RewardSpec
+from rtw.vehicle import VehicleParams
+
+REWARD_SPEC = RewardSpec("goal", ("progress", "speed", "stall", "tilt"))
+METRICS: tuple[str, ...] = (
+    "success",
+    "time_s",
+    "abs_roll_deg_mean",
+    "abs_pitch_deg_mean",
+    "abs_roll_deg_var",
+    "abs_pitch_deg_var",
+    "n_steps",
+    "rollover",
+    "stuck",
+    "timeout",
+    "instance",
+    "dist_to_goal_m",
+    "out_of_bounds",
+)
+EVAL_INSTANCES = 30
+EVAL_POOL = 10_000
+"""Instances of the eval split drawn when ``instances=None`` (the full held-out set is the first 30)."""
+
+WHEELS = (2, 3, 5, 7)
+STEERING = (4, 6)
+WHEEL_RADIUS = 0.05
+
+
+@dataclass(frozen=True)
+class OffroadConfig:
+    """Every coefficient, threshold and limit of the off-road task (SI units unless named)."""
+
+    # terrain
+    difficulty: float = 1.0
+    """Terrain difficulty (0 flat, 1 the default hard terrain); see :class:`TerrainConfig`."""
+    goal_distance_m: tuple[float, float] = (8.0, 10.0)
+    """Range of the start-to-goal straight-line distance."""
+    train_pool: int | None = None
+    """Train instances are drawn from ``[0, train_pool)``; ``None`` = an unbounded stream."""
+    # control and physics
+    control_dt: float = 0.1
+    """Control period (s): 10 Hz."""
+    physics_hz: int = 100
+    """Physics steps per second (``control_dt * physics_hz`` must be an integer)."""
+    solver_iterations: int = 10
+    """PyBullet constraint-solver iterations per physics step."""
+    v_max: float = 4.0
+    """Largest speed command (m/s)."""
+    max_steer: float = 0.5
+    """Largest steering angle (rad)."""
+    wheel_torque_nm: float = 2.5
+    """Torque limit of each wheel's velocity motor (N·m)."""
+    steer_force: float = 10.0
+    """Force limit of the steering position motors."""
+    wheel_friction: float = 0.8
+    """Lateral friction coefficient of wheels and ground."""
+    contact_stiffness: float = 1e4
+    """Wheel contact stiffness (N/m)."""
+    contact_damping: float = 2e2
+    """Wheel contact damping (N·s/m)."""
+    terrain_margin_m: float = 0.05
+    """Collision margin of the heightfield: the contact surface is the grid inflated by this, which
+    rounds the triangle edges (without it the car bounces on them: 4 deg tilt noise at 4 m/s)."""
+    settle_steps: int = 20
+    """Physics steps at zero command after a reset, to let the car settle on its wheels."""
+    # episode
+    goal_radius_m: float = 1.0
+    """The goal is reached within this distance of the rear axle."""
+    max_time_s: float = 30.0
+    """Timeout (truncation)."""
+    rollover_deg: float = 70.0
+    """Rollover when the body's up-axis is tilted more than this from vertical."""
+    stuck_time_s: float = 5.0
+    """Stuck when the best distance to the goal has not improved by ``stuck_progress_m`` this long."""
+    stuck_progress_m: float = 0.5
+    """See ``stuck_time_s``."""
+    # reward
+    goal_bonus: float = 1000.0
+    """Primary term on the goal step."""
+    progress_coef: float = 5.0
+    """Reward per metre gained towards the goal."""
+    speed_coef: float = 1.0
+    """Reward per second at ``v_max`` (scaled by speed / v_max)."""
+    stall_penalty: float = 0.5
+    """Penalty per second while not progressing (reported negative)."""
+    stall_speed_mps: float = 0.3
+    """Progress rate below which the stall term fires."""
+    tilt_penalty: float = 0.5
+    """Penalty per second while tilted beyond ``tilt_threshold_deg`` (reported negative)."""
+    tilt_threshold_deg: float = 35.0
+    """Roll/pitch threshold of the tilt term."""
+    # observation
+    patch_forward_m: tuple[float, float] = (-1.0, 3.0)
+    """Range ahead of the rear axle covered by the elevation patch."""
+    patch_lateral_m: tuple[float, float] = (-2.0, 2.0)
+    """Range to the left (positive) covered by the elevation patch."""
+    patch_shape: tuple[int, int] = (11, 11)
+    """Patch points (forward, lateral)."""
+    patch_clip_m: float = 2.0
+    """Relative heights are clipped to ± this."""
+    goal_scale_m: float = 10.0
+    """The goal in the vehicle frame is divided by this (and clipped to ±4)."""
+    render_size: int = 256
+    """Side (pixels) of :meth:`OffroadEnv.render_rgb` images."""
+
+    def __post_init__(self) -> None:
+        n_sub = self.control_dt * self.physics_hz
+        if self.control_dt <= 0 or self.physics_hz <= 0 or abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
+            raise ValueError(f"control_dt * physics_hz must be a positive integer, got {n_sub}")
+        for name in ("v_max", "max_steer", "wheel_torque_nm", "goal_radius_m", "max_time_s", "stuck_time_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"OffroadConfig.{name} must be > 0, got {getattr(self, name)}")
+        if not 0 < self.tilt_threshold_deg < 90 or not 0 < self.rollover_deg <= 180:
+            raise ValueError("tilt_threshold_deg must be in (0, 90) and rollover_deg in (0, 180]")
+        if self.train_pool is not None and self.train_pool < 1:
+            raise ValueError(f"train_pool must be None or >= 1, got {self.train_pool}")
+        TerrainConfig(difficulty=self.difficulty, goal_distance_m=tuple(self.goal_distance_m))
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step."""
+        return int(round(self.control_dt * self.physics_hz))
+
+    @property
+    def obs_dim(self) -> int:
+        return self.patch_shape[0] * self.patch_shape[1] + 7
+
+    def terrain_config(self) -> TerrainConfig:
+        return TerrainConfig(difficulty=self.difficulty, goal_distance_m=tuple(self.goal_distance_m))
+
+    @classmethod
+    def from_overrides(cls, base: OffroadConfig | None = None, **overrides: Any) -> OffroadConfig:
+        """``base`` (default config) with fields replaced; unknown names raise ``TypeError``."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise TypeError(f"unknown OffroadConfig fields {unknown}; known fields are {sorted(names)}")
+        for k in ("goal_distance_m", "patch_forward_m", "patch_lateral_m", "patch_shape"):
+            if k in overrides:
+                overrides[k] = tuple(overrides[k])
+        return replace(base or cls(), **overrides)
+
+
+@dataclass(frozen=True)
+class OffroadPlannerView:
+    """Privileged state for planners (MPPI): the terrain, the car's pose and limits.
+
+    ``pose`` is the rear-axle ground point (PyBullet base origin) ``(x, y, z)`` in metres and the
+    ZYX Euler angles ``(roll, pitch, yaw)`` in rad; ``speed`` the signed forward speed (m/s);
+    ``goal`` ``(x, y)`` metres; the car reaches it within ``goal_radius`` metres. Actions map to
+    ``steer = a0 * max_steer`` (rad) and ``speed_cmd = (a1 + 1) * v_max / 2`` (m/s), applied for
+    ``dt`` seconds. ``vehicle_params`` are the identified defaults of :mod:`rtw.vehicle`.
+    """
+
+    terrain: Terrain
+    pose: tuple[float, float, float, float, float, float]
+    speed: float
+    goal: tuple[float, float]
+    goal_radius: float
+    max_steer: float
+    v_max: float
+    dt: float
+    tilt_threshold_rad: float
+    vehicle_params: VehicleParams = field(default_factory=VehicleParams)
+
+    @property
+    def state(self) -> np.ndarray:
+        """The vehicle-model state ``(x, y, yaw, v)`` of :mod:`rtw.vehicle`, shape (4,)."""
+        return np.array([self.pose[0], self.pose[1], self.pose[5], self.speed])
+
+
+class OffroadEnv(gym.Env):
+    """One car on one PyBullet client; see the module docstring for the task.
+
+    :param config: task configuration (default :class:`OffroadConfig`).
+    :param split: ``"train"`` or ``"eval"`` terrain split.
+    :param instances: terrain indices to play in turn (cycling); ``None`` draws from the seeded stream.
+    :param seed: seed of the instance stream.
+    :param env_index: index of this env in its vector env (named in error messages).
+    :param gui: open a PyBullet GUI instead of ``p.DIRECT``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        config: OffroadConfig | None = None,
+        split: str = "train",
+        instances: Sequence[int] | None = None,
+        seed: int = 0,
+        env_index: int = 0,
+        gui: bool = False,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        if split not in ("train", "eval"):
+            raise ValueError(f"unknown split {split!r}; use 'train' or 'eval'")
+        if instances is not None:
+            instances = [int(i) for i in instances]
+            if not instances or min(instances) < 0:
+                raise ValueError(f"env {env_index}: instances must be a non-empty list of indices >= 0")
+        self.cfg = config or OffroadConfig()
+        self.split, self.instances, self.env_index = split, instances, env_index
+        self.render_mode = render_mode
+        self._rng = np.random.default_rng(np.random.SeedSequence([seed, env_index]))
+        self._next_instance = 0
+        self._terrain_cfg = self.cfg.terrain_config()
+        self.terrain: Terrain | None = None
+        self.instance = -1
+
+        c = self.cfg
+        n = c.patch_shape[0] * c.patch_shape[1]
+        low = np.concatenate([np.full(n, -c.patch_clip_m), [-4, -4, -np.pi, -np.pi, -1, -1, -1]]).astype(np.float32)
+        self.observation_space = gym.spaces.Box(low, -low, dtype=np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+
+        self._p = bullet_client.BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+        self._cid = self._p._client  # raw client id for the hot path (BulletClient wraps every call)
+        self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
+        self._p.setGravity(0, 0, -9.81)
+        self._p.setTimeStep(1.0 / c.physics_hz)
+        self._p.setPhysicsEngineParameter(numSolverIterations=c.solver_iterations, numSubSteps=0)
+        self._hf_shape = -1
+        self._hf_body = -1
+        self._hf_key: tuple = ()
+        self._car = self._p.loadURDF("racecar/racecar.urdf", [0, 0, 0.2], flags=p.URDF_USE_IMPLICIT_CYLINDER)
+        for j in WHEELS:
+            self._p.changeDynamics(
+                self._car,
+                j,
+                lateralFriction=c.wheel_friction,
+                contactStiffness=c.contact_stiffness,
+                contactDamping=c.contact_damping,
+            )
+        self._closed = False
+        self._last_action = np.zeros(2)
+        self._trail: list[tuple[float, float]] = []
+
+    # ------------------------------------------------------------------ terrain
+    def _pick_instance(self) -> int:
+        if self.instances is not None:
+            i = self.instances[self._next_instance % len(self.instances)]
+            self._next_instance += 1
+            return i
+        hi = EVAL_POOL if self.split == "eval" else (self.cfg.train_pool or 2**31 - 1)
+        return int(self._rng.integers(0, hi))
+
+    def _load_terrain(self, index: int, terrain: Terrain | None = None) -> None:
+        """Make instance ``index`` (or a given ``terrain``, index -1) the PyBullet ground."""
+        if terrain is None and self.terrain is not None and index == self.instance:
+            return
+        t = terrain if terrain is not None else Terrain.generate(self.split, index, self._terrain_cfg)
+        nx, ny = t.shape
+        # PyBullet centres a heightfield on its grid and its height range; a replaced one keeps the
+        # first one's centre, so the data are replaced in place only when the centre is unchanged
+        # (always, for generated terrains: their corners are pinned to the same height range).
+        centre = (0.5 * (t.x_min + t.x_max), 0.5 * (t.y_min + t.y_max), 0.5 * (t.heights.min() + t.heights.max()))
+        key = (nx, ny, t.resolution, *np.round(centre, 9))
+        data = t.heights.ravel(order="F").tolist()  # PyBullet: x index fastest; a list parses faster
+        kw = dict(meshScale=[t.resolution, t.resolution, 1.0], heightfieldData=data)
+        kw.update(numHeightfieldRows=nx, numHeightfieldColumns=ny)
+        if self._hf_shape >= 0 and key == self._hf_key:
+            self._p.createCollisionShape(p.GEOM_HEIGHTFIELD, replaceHeightfieldIndex=self._hf_shape, **kw)
+        else:
+            if self._hf_body >= 0:
+                self._p.removeBody(self._hf_body)
+            self._hf_shape = self._p.createCollisionShape(p.GEOM_HEIGHTFIELD, **kw)
+            self._hf_body = self._p.createMultiBody(0, self._hf_shape, basePosition=list(centre))
+            self._p.changeDynamics(self._hf_body, -1, lateralFriction=self.cfg.wheel_friction)
+            self._hf_key = key
+        self._p.changeDynamics(self._hf_body, -1, collisionMargin=self.cfg.terrain_margin_m)
+        self.terrain, self.instance = t, index
+        self._shade = None
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode on the next instance; ``options`` may name ``{"instance": i}`` of this
+        env's split or give ``{"terrain": Terrain}`` (its own start, heading and goal; instance -1)."""
+        super().reset(seed=seed)
+        if seed is not None:
+            self._rng = np.random.default_rng(np.random.SeedSequence([seed, self.env_index]))
+        self._check_open()
+        options = options or {}
+        if "terrain" in options:
+            if not isinstance(options["terrain"], Terrain):
+                raise TypeError(f"offroad env {self.env_index}: options['terrain'] must be a Terrain")
+            index = -1
+            self._load_terrain(index, options["terrain"])
+        else:
+            index = int(options["instance"]) if "instance" in options else self._pick_instance()
+            self._load_terrain(index)
+        t = self.terrain
+        sx, sy = t.start_xy
+        roll, pitch = t.roll_pitch(
+            sx + 0.16 * np.cos(t.start_yaw), sy + 0.16 * np.sin(t.start_yaw), t.start_yaw, 0.325, 0.245
+        )
+        z = float(t.height(sx, sy)) + self.cfg.terrain_margin_m + 0.01
+        orn = self._p.getQuaternionFromEuler([float(roll), float(pitch), t.start_yaw])
+        self._p.resetBasePositionAndOrientation(self._car, [sx, sy, z], orn)
+        self._p.resetBaseVelocity(self._car, [0, 0, 0], [0, 0, 0])
+        for j in (*WHEELS, *STEERING):
+            self._p.resetJointState(self._car, j, 0.0, 0.0)
+        self._apply(0.0, 0.0)
+        for _ in range(self.cfg.settle_steps):
+            self._p.stepSimulation()
+        self._read_state()
+        self._last_action = np.array([0.0, -1.0])
+        self._dist = self._goal_dist()
+        self._best = self._dist
+        self._t = 0.0
+        self._t_best = 0.0
+        self._steps = 0
+        self._rolls: list[float] = []
+        self._pitches: list[float] = []
+        self._trail = [(self._pos[0], self._pos[1])]
+        return self._obs(), {"instance": index}
+
+    def step(self, action):
+        self._check_open()
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (2,):
+            raise ValueError(f"offroad env {self.env_index}: action must have 2 entries, got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"offroad env {self.env_index}: action contains NaN or inf: {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        c = self.cfg
+        self._apply(a[0] * c.max_steer, (a[1] + 1.0) * c.v_max / 2)
+        for _ in range(c.substeps):
+            p.stepSimulation(physicsClientId=self._cid)
+        self._read_state()
+        self._last_action = a
+        self._steps += 1
+        self._t += c.control_dt
+        self._trail.append((self._pos[0], self._pos[1]))
+
+        d = self._goal_dist()
+        progress = self._dist - d
+        self._dist = d
+        if d < self._best - c.stuck_progress_m:
+            self._best, self._t_best = d, self._t
+        roll_deg, pitch_deg = np.rad2deg(self._roll), np.rad2deg(self._pitch)
+        self._rolls.append(abs(roll_deg))
+        self._pitches.append(abs(pitch_deg))
+
+        reached = d < c.goal_radius_m
+        rollover = self._up_z < np.cos(np.deg2rad(c.rollover_deg))
+        out = not bool(self.terrain.inside(self._pos[0], self._pos[1], margin=0.5))
+        stuck = (self._t - self._t_best) >= c.stuck_time_s - 1e-9
+        terminated = bool(reached or rollover or out or stuck)
+        truncated = bool(not terminated and self._t >= c.max_time_s - 1e-9)
+        tilted = max(abs(roll_deg), abs(pitch_deg)) > c.tilt_threshold_deg
+
+        terms = {
+            "goal": c.goal_bonus if reached else 0.0,
+            "progress": c.progress_coef * progress,
+            "speed": c.speed_coef * float(np.clip(self._speed, 0.0, c.v_max)) / c.v_max * c.control_dt,
+            "stall": -c.stall_penalty * c.control_dt if progress < c.stall_speed_mps * c.control_dt else 0.0,
+            "tilt": -c.tilt_penalty * c.control_dt if tilted else 0.0,
+        }
+        info: dict[str, Any] = {f"reward_{k}": float(v) for k, v in terms.items()}
+        reward = float(sum(terms.values()))
+        if terminated or truncated:
+            rolls, pitches = np.array(self._rolls), np.array(self._pitches)
+            info["is_success"] = bool(reached)
+            info["metrics"] = {
+                "success": float(reached),
+                "time_s": self._t,
+                "abs_roll_deg_mean": float(rolls.mean()),
+                "abs_pitch_deg_mean": float(pitches.mean()),
+                "abs_roll_deg_var": float(rolls.var()),
+                "abs_pitch_deg_var": float(pitches.var()),
+                "n_steps": float(self._steps),
+                "rollover": float(rollover and not reached),
+                "stuck": float(stuck and not (reached or rollover or out)),
+                "timeout": float(truncated),
+                "instance": float(self.instance),
+                "dist_to_goal_m": float(d),
+                "out_of_bounds": float(out and not (reached or rollover)),
+            }
+            if truncated:
+                info["TimeLimit.truncated"] = True
+        return self._obs(), reward, terminated, truncated, info
+
+    # ------------------------------------------------------------------ internals
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError(f"offroad env {self.env_index} is closed")
+
+    def _apply(self, steer: float, speed_cmd: float) -> None:
+        c = self.cfg
+        p.setJointMotorControlArray(
+            self._car,
+            WHEELS,
+            p.VELOCITY_CONTROL,
+            targetVelocities=[speed_cmd / WHEEL_RADIUS] * 4,
+            forces=[c.wheel_torque_nm] * 4,
+            physicsClientId=self._cid,
+        )
+        p.setJointMotorControlArray(
+            self._car,
+            STEERING,
+            p.POSITION_CONTROL,
+            targetPositions=[steer] * 2,
+            forces=[c.steer_force] * 2,
+            physicsClientId=self._cid,
+        )
+
+    def _read_state(self) -> None:
+        cid = self._cid
+        pos, orn = p.getBasePositionAndOrientation(self._car, physicsClientId=cid)
+        lin, _ = p.getBaseVelocity(self._car, physicsClientId=cid)
+        m = p.getMatrixFromQuaternion(orn)  # row-major 3x3
+        self._pos = pos
+        self._roll, self._pitch, self._yaw = p.getEulerFromQuaternion(orn)
+        self._speed = lin[0] * m[0] + lin[1] * m[3] + lin[2] * m[6]  # along body x
+        self._up_z = m[8]
+
+    def _goal_dist(self) -> float:
+        g = self.terrain.goal_xy
+        return float(np.hypot(g[0] - self._pos[0], g[1] - self._pos[1]))
+
+    def _obs(self) -> np.ndarray:
+        c = self.cfg
+        x, y, yaw = self._pos[0], self._pos[1], self._yaw
+        patch = self.terrain.patch(x, y, yaw, c.patch_forward_m, c.patch_lateral_m, c.patch_shape)
+        gx, gy = self.terrain.goal_xy[0] - x, self.terrain.goal_xy[1] - y
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        goal = np.array([cy * gx + sy * gy, -sy * gx + cy * gy]) / c.goal_scale_m
+        tail = [
+            *np.clip(goal, -4, 4),
+            self._roll,
+            np.clip(self._pitch, -np.pi, np.pi),
+            np.clip(self._speed / c.v_max, -1, 1),
+            *self._last_action,
+        ]
+        return np.concatenate([np.clip(patch.ravel(), -c.patch_clip_m, c.patch_clip_m), tail]).astype(np.float32)
+
+    # ------------------------------------------------------------------ planner view and rendering
+    def planner_view(self) -> OffroadPlannerView:
+        """Privileged terrain, pose and limits for planners (call after ``reset``)."""
+        if self.terrain is None:
+            raise RuntimeError(f"offroad env {self.env_index}: call reset() before planner_view()")
+        c = self.cfg
+        return OffroadPlannerView(
+            terrain=self.terrain,
+            pose=(*map(float, self._pos), float(self._roll), float(self._pitch), float(self._yaw)),
+            speed=float(self._speed),
+            goal=self.terrain.goal_xy,
+            goal_radius=c.goal_radius_m,
+            max_steer=c.max_steer,
+            v_max=c.v_max,
+            dt=c.control_dt,
+            tilt_threshold_rad=float(np.deg2rad(c.tilt_threshold_deg)),
+            vehicle_params=VehicleParams(),
+        )
+
+    def render_rgb(self) -> np.ndarray:
+        """Top-down image ``(S, S, 3) uint8`` of the map: hill-shaded terrain, trail, car (red), goal (green)."""
+        if self.terrain is None:
+            raise RuntimeError(f"offroad env {self.env_index}: call reset() before render_rgb()")
+        t, S = self.terrain, self.cfg.render_size
+        if self._shade is None:
+            gx, gy = np.gradient(t.heights, t.resolution)
+            light = np.array([-1.0, -1.0, 1.5]) / np.sqrt(4.25)
+            shade = (-gx * light[0] - gy * light[1] + light[2]) / np.sqrt(1 + gx**2 + gy**2)
+            h = np.clip(
+                (t.heights - np.percentile(t.heights, 2)) / (np.ptp(np.percentile(t.heights, [2, 98])) + 1e-9), 0, 1
+            )
+            base = np.stack([0.55 + 0.35 * h, 0.45 + 0.25 * h, 0.30 + 0.15 * h], axis=-1)
+            self._shade = np.clip(base * np.clip(shade, 0.2, 1.0)[..., None], 0, 1)
+        ii = np.linspace(0, t.shape[0] - 1, S).astype(int)
+        jj = np.linspace(t.shape[1] - 1, 0, S).astype(int)
+        img = self._shade[ii[None, :], jj[:, None]].copy()  # rows: y from top (north up), cols: x
+
+        def px(x: float, y: float) -> tuple[int, int]:
+            col = int((x - t.x_min) / (t.x_max - t.x_min) * (S - 1))
+            row = int((t.y_max - y) / (t.y_max - t.y_min) * (S - 1))
+            return row, col
+
+        def disc(x: float, y: float, r: int, color) -> None:
+            row, col = px(x, y)
+            rr, cc = np.ogrid[:S, :S]
+            img[(rr - row) ** 2 + (cc - col) ** 2 <= r * r] = color
+
+        for x, y in self._trail[::2]:
+            disc(x, y, 1, (0.1, 0.3, 0.9))
+        disc(*t.goal_xy, max(2, int(self.cfg.goal_radius_m / (t.x_max - t.x_min) * S)), (0.1, 0.8, 0.1))
+        disc(self._pos[0], self._pos[1], 3, (0.9, 0.1, 0.1))
+        return (img * 255).astype(np.uint8)
+
+    def render(self):
+        return self.render_rgb()
+
+    def close(self) -> None:
+        if not self._closed:
+            try:
+                self._p.disconnect()
+            except p.error:
+                pass
+            self._closed = True
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+def _make_env(config: OffroadConfig, split: str, instances: list[int] | None, seed: int, index: int) -> OffroadEnv:
+    return OffroadEnv(config, split=split, instances=instances, seed=seed, env_index=index)
+
+
+def make_vec(
+    n_envs: int,
+    seed: int,
+    split: str = "train",
+    instances: Sequence[int] | None = None,
+    vec: str = "dummy",
+    **overrides: Any,
+) -> VecEnv:
+    """``n_envs`` off-road envs as one SB3 ``VecEnv`` (``vec="dummy"`` in-process, ``"subproc"`` one process each).
+
+    :param instances: env ``j`` plays ``instances[j], instances[j + n_envs], ...`` in turn.
+    :param overrides: fields of :class:`OffroadConfig`.
+    """
+    if vec not in ("dummy", "subproc"):
+        raise ValueError(f"vec must be 'dummy' or 'subproc', got {vec!r}")
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+    cfg = OffroadConfig.from_overrides(**overrides)
+    if instances is not None:
+        instances = [int(i) for i in instances]
+        if len(instances) < n_envs:
+            raise ValueError(f"{len(instances)} instances for {n_envs} envs: each env needs at least one")
+    fns = [
+        functools.partial(_make_env, cfg, split, None if instances is None else instances[j::n_envs], seed, j)
+        for j in range(n_envs)
+    ]
+    return DummyVecEnv(fns) if vec == "dummy" else SubprocVecEnv(fns)

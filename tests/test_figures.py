@@ -1,0 +1,233 @@
+"""``rtw.figures``: every artefact is written, and every table number is the statistic of ``data/``.
+
+The fixture is a synthetic result set in the layout of ``data/`` (two paper tasks, all methods, the
+off-road proxy), made with a seeded generator: it exercises every table, plot and claim without
+training anything. Its numbers are made up and only used to check the pipeline.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rtw import figures, results
+
+AUX = {"nav": ("collision", "progress", "safety"), "offroad": ("progress", "speed", "stall", "tilt")}
+# final success per task x method of the fixture; RTW learns fastest, RR never reaches 80 % on nav
+LEVEL = {"er": 0.82, "rr": 0.6, "rtw": 0.9, "schedule": 0.7}
+
+
+def _write_run(folder: Path, task: str, method: str, seed: int, rng: np.random.Generator, mppi: bool = False) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "config.json").write_text(json.dumps({"task": task, "method": method, "seed": seed}))
+    prov = {"git_commit": "0123456789abcdef", "git_dirty": False, "started": "2026-01-02T03:04:05+0000"}
+    (folder / "provenance.json").write_text(json.dumps(prov))
+    n_eps = 20
+    level = 0.5 if mppi else LEVEL.get(method, 0.5)
+    success = (rng.random(n_eps) < level).astype(float)
+    eps = []
+    for i, s in enumerate(success):
+        ep = {"success": s, "instance": float(i), "time_s": 6.0 + rng.random() if s else 40.0}
+        if task.startswith("offroad"):
+            ep.update(abs_roll_deg_mean=5 + rng.random(), abs_roll_deg_var=2 + rng.random(), n_steps=50.0)
+            ep.update(abs_pitch_deg_mean=5 + rng.random(), abs_pitch_deg_var=1 + rng.random())
+        else:
+            ep.update(dist_to_goal_m=0.2 if s else 3 * rng.random(), avg_speed_mps=1 + 0.3 * rng.random())
+        eps.append(ep)
+    from rtw.evaluate import summarize
+
+    summary = summarize("offroad" if task.startswith("offroad") else task, eps)
+    ev = {"task": task, "method": method, "seed": seed, "timesteps": 0 if mppi else 20_000, "summary": summary}
+    (folder / "eval.json").write_text(json.dumps({**ev, "episodes": eps}))
+    if mppi or task.endswith("_proxy"):
+        return
+    it = np.arange(20)
+    steps = (it + 1) * 1000
+    speed = {"rtw": 8.0, "er": 12.0, "rr": 12.0}.get(method, 10.0)
+    curve = level * (1 - np.exp(-(it + 1) / speed * 3)) + 0.03 * rng.standard_normal(20)
+    df = pd.DataFrame({"iteration": it, "timesteps": steps, "success_rate": curve})
+    df["eval_success_rate"] = np.where(it % 2 == 1, np.clip(curve, 0, 1), np.nan)
+    frac = it / 19
+    for k, name in enumerate(AUX[task]):
+        if method == "er":
+            w = np.ones(20)
+        elif name == "progress":
+            w = 0.45 - 0.15 * frac**2
+        elif name == "tilt":
+            w = 0.47 + 0.3 * frac * (1 - frac)
+        else:
+            w = 0.52 + 0.13 * frac + 0.01 * k
+        df[f"w_{name}"] = w + 0.005 * rng.standard_normal(20)
+        df[f"aux_{name}"] = rng.standard_normal(20)
+    df.to_csv(folder / "progress.csv", index=False)
+
+
+def make_fixture(root: Path, profile: str = "quick", seeds: tuple[int, ...] = (0, 1, 2)) -> Path:
+    """A synthetic ``data/`` tree: nav and offroad x (er, rr, rtw, schedule) x seeds, MPPI, the proxy."""
+    rng = np.random.default_rng(0)
+    for task in ("nav", "offroad"):
+        for method in ("er", "rr", "rtw", "schedule"):
+            for seed in seeds:
+                _write_run(root / profile / task / method / f"seed{seed}", task, method, seed, rng)
+        _write_run(root / profile / task / "mppi" / "seed0", task, "mppi", 0, rng, mppi=True)
+    for method in ("rtw", "er", "rr"):
+        _write_run(root / profile / "offroad_proxy" / method / "seed0", "offroad_proxy", method, 0, rng)
+    return root
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, list[Path]]:
+    root = tmp_path_factory.mktemp("fig")
+    data = make_fixture(root / "data")
+    make_fixture(root / "data", profile="smoke", seeds=(0,))  # quick must win over smoke
+    out = root / "figures"
+    return data, out, figures.make_all(data, out)
+
+
+EXPECTED = [
+    *(f"{t}.{e}" for t in ("table1_hyperparameters", "table2_results", "table3_proxy") for e in ("md", "csv", "tex")),
+    *(f"{f}.{e}" for f in ("fig3_learning_curves", "fig4_weight_evolution") for e in ("png", "pdf")),
+    "steps_to_threshold.csv",
+    "claims.csv",
+    "README.md",
+]
+
+
+def test_every_artefact_exists_and_is_not_empty(made: tuple[Path, Path, list[Path]]) -> None:
+    _, out, written = made
+    for name in EXPECTED:
+        path = out / name
+        assert path in written, name
+        assert path.stat().st_size > 200, f"{name} is (nearly) empty"
+    assert (out / "fig3_learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "fig4_weight_evolution.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_table2_numbers_equal_statistics_of_data(made: tuple[Path, Path, list[Path]]) -> None:
+    data, out, _ = made
+    t2 = pd.read_csv(out / "table2_results.csv")
+    assert set(t2["profile"]) == {"quick"}
+    final = results.final_table(data, "quick")
+    final = final[final["task"].isin(["nav", "offroad"])]
+    checked = 0
+    for task in ("nav", "offroad"):
+        metrics = [m for m, *_ in figures.TABLE2_METRICS[task]]
+        agg = results.aggregate(final[final["task"] == task], metrics)
+        for _, a in agg.iterrows():
+            for metric in metrics:
+                row = t2[(t2["task"] == task) & (t2["method"] == a["method"]) & (t2["metric"] == metric)]
+                assert len(row) == 1, (task, a["method"], metric)
+                row = row.iloc[0]
+                scale = 100.0 if metric == "success_rate" else 1.0
+                assert row["n_seeds"] == a["n_seeds"]
+                np.testing.assert_allclose(row["mean"], a[f"{metric}_mean"] * scale, rtol=1e-12)
+                np.testing.assert_allclose(row["std"], a[f"{metric}_std"] * scale, rtol=1e-12, equal_nan=True)
+                np.testing.assert_allclose(row["iqm"], a[f"{metric}_iqm"] * scale, rtol=1e-12)
+                checked += 1
+    assert checked == 2 * 5 * 4  # two tasks x (er, rr, mppi, rtw, schedule) x four metrics
+    # independent check of one number straight from the eval.json files
+    vals = [
+        json.loads((data / "quick" / "nav" / "rtw" / f"seed{s}" / "eval.json").read_text())["summary"]["success_rate"]
+        for s in range(3)
+    ]
+    rtw = t2[(t2["task"] == "nav") & (t2["method"] == "rtw") & (t2["metric"] == "success_rate")].iloc[0]
+    assert rtw["mean"] == pytest.approx(100 * np.mean(vals))
+    assert rtw["std"] == pytest.approx(100 * np.std(vals, ddof=1))
+    assert rtw["paper_mean"] == figures.PAPER_TABLE2[("nav", "rtw")]["success_rate"][0]
+    # the Markdown shows the same mean ± std
+    assert f"{rtw['mean']:.2f} ± {rtw['std']:.2f}" in (out / "table2_results.md").read_text()
+
+
+def test_steps_to_threshold_and_table3_equal_statistics(made: tuple[Path, Path, list[Path]]) -> None:
+    data, out, _ = made
+    st = pd.read_csv(out / "steps_to_threshold.csv")
+    prog = results.progress_table(data, "quick")
+    nav = results.threshold_summary(results.steps_to_threshold(prog[prog["task"] == "nav"], 0.8))
+    for _, r in nav.iterrows():
+        ours = st[(st["task"] == "nav") & (st["method"] == r["method"])].iloc[0]
+        assert ours["n_reached"] == r["n_reached"]
+        np.testing.assert_allclose(ours["steps_mean"], r["steps_mean"], equal_nan=True)
+    t3 = pd.read_csv(out / "table3_proxy.csv").set_index("method")
+    eps = results.episode_table(data, "quick")
+    for method in ("rtw", "er", "rr"):
+        e = eps[(eps["task"] == "offroad_proxy") & (eps["method"] == method)]
+        assert t3.loc[method, "successes"] == int(e["success"].sum())
+        assert t3.loc[method, "n_trials"] == len(e)
+        assert t3.loc[method, "time_s_mean"] == pytest.approx(e.loc[e["success"] > 0.5, "time_s"].mean())
+
+
+def test_claims_have_computed_verdicts(made: tuple[Path, Path, list[Path]]) -> None:
+    _, out, _ = made
+    cl = pd.read_csv(out / "claims.csv").set_index("claim")
+    assert set(cl["verdict"]) <= set(figures.VERDICTS)
+    # the fixture is built so that these verdicts follow: RR never reaches 80 % on nav, the off-road
+    # weights follow the paper's pattern, RTW learns faster than ER
+    assert cl.loc["Fig. 3 nav: RR fails to reach 80 % success", "verdict"] == "confirmed"
+    assert cl.loc["Fig. 4 offroad: progress weight pattern", "verdict"] == "confirmed"
+    assert cl.loc["Fig. 4 offroad: tilt weight pattern", "verdict"] == "confirmed"
+    assert cl.loc["Fig. 4 offroad: speed and stall weights move together", "verdict"] == "confirmed"
+    readme = (out / "README.md").read_text()
+    assert "data/quick" in readme and "commit 0123456" in readme
+    for name in EXPECTED:
+        assert f"`{name}`" in readme, name
+    for claim in cl.index:
+        assert claim in readme
+
+
+def test_missing_tasks_are_stated_not_fatal(tmp_path: Path) -> None:
+    rng = np.random.default_rng(1)
+    for seed in (0, 1):
+        _write_run(tmp_path / "data" / "smoke" / "nav" / "rtw" / f"seed{seed}", "nav", "rtw", seed, rng)
+    written = figures.make_all(tmp_path / "data", tmp_path / "figs")
+    assert {p.name for p in written} >= set(EXPECTED)
+    t2 = (tmp_path / "figs" / "table2_results.md").read_text()
+    assert "no offroad results yet" in t2 and "SMOKE" in t2
+    assert "no proxy results yet" in (tmp_path / "figs" / "table3_proxy.md").read_text()
+    cl = pd.read_csv(tmp_path / "figs" / "claims.csv")
+    assert (cl["verdict"] == "not testable with this data").sum() >= 10
+
+
+def test_no_data_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="no result sets"):
+        figures.make_all(tmp_path / "nothing", tmp_path / "figs")
+    make_fixture(tmp_path / "data", profile="smoke", seeds=(0,))
+    with pytest.raises(FileNotFoundError, match="no results for profile 'quick'"):
+        figures.load(tmp_path / "data", "quick")
+
+
+def test_ratio_and_wilson_intervals() -> None:
+    point, lo, hi = figures.ratio_ci([2.0, 2.2, 1.8], [1.0, 1.1, 0.9])
+    assert point == pytest.approx(2.0) and lo < 2.0 < hi
+    lo, hi = figures.wilson_ci(5, 10)
+    assert lo == pytest.approx(0.2366, abs=1e-3) and hi == pytest.approx(0.7634, abs=1e-3)
+
+
+def test_table1_compares_a_profile_with_the_paper(tmp_path: Path) -> None:
+    nav, off = figures.PAPER_TABLE1["nav"], figures.PAPER_TABLE1["offroad"]
+
+    def section(task: str, t: dict, lr_override: float | None = None) -> str:
+        lr = t["student.learning_rate"] if lr_override is None else lr_override
+        return (
+            f"[{task}]\ntotal_timesteps = 1000\n[{task}.student]\nlearning_rate = {lr}\n"
+            f"n_epochs = {t['student.n_epochs']}\nbatch_size = {t['student.batch_size']}\n"
+            f"n_steps = {t['student.n_steps']}\nnet_arch = {t['student.net_arch (policy)']}\n"
+            f"n_envs = {t['student.n_envs']}\n[{task}.teacher]\nlearning_rate = {t['teacher.learning_rate']}\n"
+            f"n_epochs = {t['teacher.n_epochs']}\nn_steps = {t['teacher.n_steps']}\n"
+        )
+
+    path = tmp_path / "paper.toml"
+    sweep = '[sweep]\ntasks = ["nav", "offroad"]\nmethods = ["rtw"]\nseeds = [0]\n'
+    path.write_text(sweep + section("nav", nav) + section("offroad", off, lr_override=1e-3))
+    t1, notes = figures.table1(paper_profile=path)
+    assert notes == []
+    assert t1[t1["task"] == "nav"]["matches"].all()
+    off_rows = t1[t1["task"] == "offroad"].set_index("field")
+    assert not off_rows.loc["student.learning_rate", "matches"]
+    assert off_rows.drop("student.learning_rate")["matches"].all()
+    assert off_rows.loc["teacher.state_size", "paper_profile"] == 9
+    missing, notes = figures.table1(paper_profile=tmp_path / "nope.toml")
+    assert missing["paper_profile"].isna().all() and len(notes) == 2

@@ -1,0 +1,345 @@
+"""Tests of the MPPI planner and the two tasks' MPPI controllers (rtw.mppi), on small synthetic views."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rtw.envs
+from rtw.controllers import Controller
+from rtw.envs.terrain import Terrain
+from rtw.evaluate import evaluate_controller
+from rtw.mppi import (
+    MPPI,
+    MPPIConfig,
+    NavCost,
+    NavCostWeights,
+    NavMPPIController,
+    OffroadCostWeights,
+    OffroadMPPIController,
+    grid_bilinear,
+    unicycle_rollout,
+    unicycle_step,
+)
+from rtw.vehicle import VehicleParams, roll_pitch_numpy, step_numpy
+
+
+@dataclass
+class NavView:
+    """The fields of the nav env's NavPlannerView that the planner may use."""
+
+    distance_field: np.ndarray
+    df_resolution: float
+    df_origin: tuple[float, float]
+    pose: tuple[float, float, float]
+    goal: tuple[float, float]
+    goal_radius: float = 0.3
+    robot_radius: float = 0.27
+    v_max: float = 2.0
+    omega_max: float = np.pi
+    dt: float = 0.1
+
+    def clearance(self, xy: np.ndarray) -> np.ndarray:
+        return grid_bilinear(self.distance_field, self.df_resolution, self.df_origin, np.asarray(xy))
+
+    def in_collision(self, x: float, y: float, yaw: float) -> bool:
+        return bool(self.clearance(np.array([x, y])) < self.robot_radius)
+
+
+def nav_view(circles: list[tuple[float, float, float]], res: float = 0.05) -> NavView:
+    """Open ground (-1..9 m, -3..3 m) with circular obstacles (cx, cy, r); start (0, 0), goal (8, 0)."""
+    lo = (-1.0, -3.0)
+    xs, ys = np.arange(-1.0, 9.0 + 1e-9, res), np.arange(-3.0, 3.0 + 1e-9, res)
+    x, y = np.meshgrid(xs, ys)
+    d = np.full(x.shape, 10.0)
+    for cx, cy, r in circles:
+        d = np.minimum(d, np.hypot(x - cx, y - cy) - r)
+    return NavView(d.astype(np.float32), res, lo, (0.0, 0.0, 0.0), (8.0, 0.0))
+
+
+def drive_nav(ctrl: Controller, view: NavView, steps: int = 80) -> tuple[bool, int, float, np.ndarray]:
+    """Closed loop on the exact unicycle; returns (reached, steps, min clearance, actions)."""
+    ctrl.reset(1)
+    ctrl.episode_start(0)
+    s = np.array(view.pose, dtype=np.float64)[None]
+    min_clear, actions = np.inf, []
+    for k in range(steps):
+        view.pose = tuple(s[0])
+        a = ctrl.act(np.zeros((1, 4)), [view])
+        actions.append(a[0])
+        u = np.array([[(a[0, 0] + 1) * view.v_max / 2, a[0, 1] * view.omega_max]])
+        s = unicycle_step(s, u, view.dt)
+        min_clear = min(min_clear, float(view.clearance(s[0, :2])))
+        if np.hypot(s[0, 0] - view.goal[0], s[0, 1] - view.goal[1]) <= view.goal_radius:
+            return True, k + 1, min_clear, np.array(actions)
+    return False, steps, min_clear, np.array(actions)
+
+
+def test_nav_controller_is_a_controller():
+    assert isinstance(NavMPPIController(), Controller)
+    assert isinstance(OffroadMPPIController(), Controller)
+    assert NavMPPIController.needs_planner_view
+
+
+@pytest.mark.parametrize("geodesic", [False, True])
+def test_nav_reaches_goal_in_open_space(geodesic):
+    view = nav_view([])
+    ok, steps, _, actions = drive_nav(NavMPPIController(weights=NavCostWeights(geodesic=geodesic)), view)
+    assert ok
+    assert steps <= 50  # 8 m at up to 2 m/s is 40 steps: MPPI drives near full speed
+    assert actions[:, 0].mean() > 0.6  # mostly fast, normalized speed action
+
+
+@pytest.mark.parametrize("geodesic", [False, True])
+def test_nav_avoids_single_obstacle(geodesic):
+    view = nav_view([(4.0, 0.0, 0.6)])  # right on the straight line to the goal
+    ok, _, min_clear, _ = drive_nav(NavMPPIController(weights=NavCostWeights(geodesic=geodesic)), view)
+    assert ok
+    assert min_clear > view.robot_radius
+
+
+def test_nav_geodesic_escapes_concave_trap():
+    # A cup open towards the start: straight-line cost pulls into it, the geodesic cost-to-go does not.
+    circles = [(4.0, y, 0.25) for y in np.linspace(-1.2, 1.2, 9)]
+    circles += [(x, s * 1.2, 0.25) for x in (3.3, 2.6) for s in (-1, 1)]
+    view = nav_view(circles)
+    ok, _, min_clear, _ = drive_nav(NavMPPIController(weights=NavCostWeights(geodesic=True)), view, steps=120)
+    assert ok and min_clear > view.robot_radius
+
+
+def test_generic_mppi_solves_double_integrator():
+    # Drive a 1-D point mass from 0 to 1 and stop there.
+    dt = 0.1
+
+    def dyn(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.stack([s[:, 0] + dt * s[:, 1], s[:, 1] + dt * u[:, 0]], axis=1)
+
+    def cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        return ((states[..., 0] - 1.0) ** 2 + 0.1 * states[..., 1] ** 2).sum(axis=1)
+
+    mppi = MPPI(dyn, cost, [-2.0], [2.0], MPPIConfig(n_samples=400, horizon=20, noise_sigma=(1.0,)), [0.0])
+    s = np.zeros(2)
+    for _ in range(60):
+        s = dyn(s[None], mppi.command(s)[None])[0]
+    assert abs(s[0] - 1.0) < 0.05 and abs(s[1]) < 0.2
+
+
+@pytest.mark.parametrize("smoothing", ["none", "savgol", "moving_average"])
+def test_respects_input_bounds(smoothing):
+    seen = []
+
+    def dyn(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        seen.append(u.copy())
+        return s + u
+
+    def cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        return -(states**2).sum(axis=(1, 2))  # rewards hitting the bounds as hard as possible
+
+    lo, hi = np.array([0.0, -1.0]), np.array([2.0, 0.5])
+    cfg = MPPIConfig(n_samples=200, horizon=10, noise_sigma=(5.0, 5.0), smoothing=smoothing)
+    mppi = MPPI(dyn, cost, lo, hi, cfg)
+    for _ in range(5):
+        u = mppi.command(np.zeros(2))
+        assert np.all(u >= lo) and np.all(u <= hi)
+        assert np.all(mppi.plan >= lo) and np.all(mppi.plan <= hi)
+    samples = np.concatenate(seen)
+    assert np.all(samples >= lo) and np.all(samples <= hi)
+    assert samples[:, 0].max() == pytest.approx(2.0) and samples[:, 1].min() == pytest.approx(-1.0)
+
+
+def test_controller_actions_normalized():
+    view = nav_view([(1.0, 0.0, 0.3)])
+    _, _, _, actions = drive_nav(NavMPPIController(), view, steps=15)
+    assert actions.dtype == np.float32
+    assert np.all(actions >= -1.0) and np.all(actions <= 1.0)
+
+
+def test_same_seed_same_plan():
+    runs = []
+    for seed in (3, 3, 4):
+        _, _, _, actions = drive_nav(NavMPPIController(seed=seed), nav_view([(4.0, 0.0, 0.6)]), steps=10)
+        runs.append(actions)
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2])
+
+
+def test_episode_start_resets_warm_start():
+    view = nav_view([(4.0, 0.0, 0.6)])
+    used = NavMPPIController(seed=1)
+    used.reset(2)
+    used.act(None, [view, view])
+    warm = used.act(None, [view, view])
+    used.episode_start(1)  # env 1's second episode: fresh plan, noise stream (seed, env 1, episode 1)
+    restarted = used.act(None, [view, view])
+    fresh = NavMPPIController(seed=1)
+    fresh.reset(2)
+    fresh.episode_start(1)
+    first = fresh.act(None, [view, view])
+    np.testing.assert_array_equal(restarted[1], first[1])
+    assert not np.array_equal(restarted[1], warm[1])
+
+
+def test_smoothing_reduces_plan_roughness():
+    def dyn(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return s
+
+    def cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        return np.zeros(controls.shape[0])  # flat cost: the update is pure noise
+
+    rough = []
+    for smoothing in ("none", "savgol", "moving_average"):
+        cfg = MPPIConfig(n_samples=4, horizon=20, noise_sigma=(1.0,), smoothing=smoothing, seed=0)
+        mppi = MPPI(dyn, cost, [-10.0], [10.0], cfg)
+        mppi.optimize(np.zeros(1))
+        rough.append(np.abs(np.diff(mppi.plan[:, 0])).mean())
+    assert rough[1] < rough[0] and rough[2] < rough[0]
+
+
+def test_bad_input_raises():
+    def dyn(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return s
+
+    def cost(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.zeros(len(x))
+
+    with pytest.raises(ValueError, match="noise_sigma"):
+        MPPI(dyn, cost, [0.0, 0.0], [1.0, 1.0], MPPIConfig(noise_sigma=(1.0,)))
+    with pytest.raises(ValueError, match="u_max"):
+        MPPI(dyn, cost, [0.0], [0.0], MPPIConfig(noise_sigma=(1.0,)))
+    with pytest.raises(ValueError, match="temperature"):
+        MPPIConfig(temperature=0.0)
+    with pytest.raises(ValueError, match="smoothing"):
+        MPPIConfig(smoothing="kalman")
+    mppi = MPPI(dyn, cost, [0.0], [1.0], MPPIConfig(noise_sigma=(1.0,)))
+    with pytest.raises(ValueError, match="finite"):
+        mppi.command(np.array([np.nan]))
+    with pytest.raises(ValueError, match="planner views"):
+        NavMPPIController().act(np.zeros((1, 3)), None)
+
+
+def test_import_does_not_load_casadi():
+    code = "import sys, rtw.mppi; assert 'casadi' not in sys.modules, 'casadi imported'"
+    root = Path(__file__).resolve().parents[1]  # the repo, so that rtw imports without installation
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
+    assert out.returncode == 0, out.stderr
+
+
+def test_unicycle_rollout_matches_stepping():
+    rng = np.random.default_rng(0)
+    controls = np.stack([rng.uniform(0, 2, (50, 20)), rng.uniform(-np.pi, np.pi, (50, 20))], axis=-1)
+    s0 = np.array([0.3, -0.2, 0.7])
+    x, steps = np.tile(s0, (50, 1)), []
+    for t in range(20):
+        x = unicycle_step(x, controls[:, t], 0.1)
+        steps.append(x)
+    np.testing.assert_allclose(unicycle_rollout(s0, controls, 0.1), np.stack(steps, 1), atol=1e-12)
+
+
+# ----------------------------------------------------------------------------- the real tasks' views
+
+
+def test_nav_cost_reads_the_env_view_like_its_clearance():
+    venv = rtw.envs.make("nav", 1, seed=0, split="eval", instances=[3])
+    venv.reset()
+    view = venv.env_method("planner_view")[0]
+    venv.close()
+    cost = NavCost(view)
+    rng = np.random.default_rng(1)
+    xy = np.stack([rng.uniform(-4, 8, (200, 20)), rng.uniform(-1, 6, (200, 20))], axis=-1)  # some outside
+    clear, dist, _ = cost.lookup(xy)
+    np.testing.assert_allclose(clear, view.clearance(xy), atol=1e-9)
+    start = np.asarray(view.pose)[None, None, :2]
+    # the geodesic cost-to-go from the start is at least the straight distance and finite
+    d0 = cost.lookup(start)[1].item()
+    assert np.hypot(*(start[0, 0] - np.asarray(view.goal))) - 0.05 <= d0 < 20.0
+
+
+def test_nav_mppi_crosses_held_out_maps_in_the_env():
+    ctrl = NavMPPIController(seed=0)
+    episodes = evaluate_controller("nav", ctrl, range(3), max_envs=3)
+    assert all(e["success"] == 1.0 for e in episodes), episodes
+    assert all(e["collision"] == 0.0 for e in episodes)
+
+
+def bump_terrain(height: float) -> Terrain:
+    """Flat ground with one round dome of ``height`` m (radius 1 m) at (3, 0); start (0, 0), goal (6, 0)."""
+
+    def f(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        r = np.hypot(x - 3.0, y)
+        return height * np.clip(1 - r**2, 0, None)
+
+    return Terrain.from_function(f, 16.0, 0.1, start_xy=(0.0, 0.0), goal_xy=(6.0, 0.0))
+
+
+@dataclass(frozen=True)
+class OffroadView:
+    """The fields of the off-road env's OffroadPlannerView that the planner may use."""
+
+    terrain: Terrain
+    pose: tuple[float, float, float, float, float, float]
+    speed: float
+    goal: tuple[float, float]
+    goal_radius: float = 0.5
+    max_steer: float = 0.5
+    v_max: float = 4.0
+    dt: float = 0.1
+    tilt_threshold_rad: float = float(np.deg2rad(30.0))
+    vehicle_params: VehicleParams = VehicleParams()
+
+
+def drive_offroad(ctrl: Controller, terrain: Terrain, steps: int = 80) -> tuple[bool, float, np.ndarray]:
+    """Closed loop on the vehicle twin itself; returns (reached, max |pitch| or |roll| in deg, path)."""
+    view = OffroadView(terrain, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0.0, terrain.goal_xy)
+    ctrl.reset(1)
+    ctrl.episode_start(0)
+    s, path, tilt = np.zeros((1, 4)), [], 0.0
+    for _ in range(steps):
+        view = replace(view, pose=(s[0, 0], s[0, 1], 0.0, 0.0, 0.0, s[0, 2]), speed=float(s[0, 3]))
+        a = ctrl.act(None, [view])[0]
+        assert np.all(np.abs(a) <= 1.0)
+        u = np.array([[a[0] * view.max_steer, (a[1] + 1) * view.v_max / 2]])
+        s = step_numpy(s, u, terrain, view.vehicle_params, view.dt)
+        roll, pitch = roll_pitch_numpy(s, terrain, view.vehicle_params)
+        tilt = max(tilt, float(np.rad2deg(max(abs(roll[0]), abs(pitch[0])))))
+        path.append(s[0].copy())
+        if np.hypot(s[0, 0] - view.goal[0], s[0, 1] - view.goal[1]) <= view.goal_radius:
+            return True, tilt, np.array(path)
+    return False, tilt, np.array(path)
+
+
+def test_offroad_reaches_goal_over_gentle_bump():
+    ok, tilt, path = drive_offroad(OffroadMPPIController(seed=0), bump_terrain(0.1))
+    assert ok
+    assert np.abs(path[:, 1]).max() < 1.0  # roughly straight: a 6 degree bump is not worth a detour
+    assert len(path) < 50 and path[:, 3].max() > 1.5  # 6 m in under 5 s: it drives, it does not crawl
+
+
+def test_offroad_avoids_steep_dome():
+    # a 1.2 m dome of radius 1 m: slopes up to 67 degrees, beyond the rollover angle; MPPI goes round it
+    terrain = bump_terrain(1.2)
+    ok, tilt, path = drive_offroad(OffroadMPPIController(seed=0), terrain)
+    assert ok
+    assert tilt < OffroadCostWeights().rollover_deg
+    assert np.abs(path[:, 1]).max() > 0.8
+
+
+def test_offroad_mppi_drives_the_pybullet_env():
+    venv = rtw.envs.make("offroad", 1, seed=0, split="eval", instances=[0])
+    ctrl = OffroadMPPIController(seed=0)
+    ctrl.reset(1)
+    ctrl.episode_start(0)
+    obs = venv.reset()
+    start = venv.env_method("planner_view")[0]
+    d0 = np.hypot(start.pose[0] - start.goal[0], start.pose[1] - start.goal[1])
+    for _ in range(20):
+        actions = ctrl.act(obs, venv.env_method("planner_view"))
+        assert actions.shape == (1, 2) and np.all(np.abs(actions) <= 1.0)
+        obs, _, _, _ = venv.step(actions)
+    view = venv.env_method("planner_view")[0]
+    venv.close()
+    assert np.hypot(view.pose[0] - view.goal[0], view.pose[1] - view.goal[1]) < d0 - 1.0  # 2 s of progress

@@ -1,0 +1,164 @@
+"""The PyBullet off-road env: reward terms and terminations on scripted drives, seeding, API contract."""
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from rtw.envs.offroad import (
+    EVAL_INSTANCES,
+    METRICS,
+    REWARD_SPEC,
+    OffroadConfig,
+    OffroadEnv,
+    OffroadPlannerView,
+    make_vec,
+)
+from rtw.envs.terrain import Terrain
+from rtw.vehicle import VehicleParams
+
+K = 11 * 11  # patch size of the default observation
+
+
+CFG = OffroadConfig()
+
+
+def toward_goal(obs: np.ndarray, speed: float, cfg: OffroadConfig = CFG) -> np.ndarray:
+    angle = np.arctan2(obs[K + 1], obs[K])
+    return np.array([np.clip(angle / cfg.max_steer, -1, 1), 2 * speed / cfg.v_max - 1])
+
+
+def drive(env, first_obs, policy, max_steps=400):
+    obs, infos, rewards = first_obs, [], []
+    for _ in range(max_steps):
+        obs, r, term, trunc, info = env.step(policy(obs))
+        infos.append(info)
+        rewards.append(r)
+        if term or trunc:
+            return infos, rewards, term, trunc
+    raise AssertionError("episode did not end")
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = OffroadEnv(OffroadConfig(stuck_time_s=2.0))
+    yield e
+    e.close()
+
+
+def test_flat_run_to_goal(env):
+    flat = Terrain.from_function(lambda x, y: 0 * x, 16.0, 0.2, start_xy=(-3, 0), start_yaw=0.3, goal_xy=(4, 1))
+    obs, _ = env.reset(options={"terrain": flat})
+    assert env.observation_space.contains(obs)
+    d0 = np.hypot(7, 1)
+    infos, rewards, term, trunc = drive(env, obs, lambda o: toward_goal(o, 3.0))
+    last = infos[-1]
+    assert term and not trunc and last["is_success"]
+    assert last["reward_goal"] == 1000.0 and all(i["reward_goal"] == 0 for i in infos[:-1])
+    assert set(last["metrics"]) == set(METRICS) and last["metrics"]["success"] == 1.0
+    assert last["metrics"]["time_s"] == pytest.approx(0.1 * len(infos)) and len(infos) < 40
+    progress = sum(i["reward_progress"] for i in infos)
+    assert progress == pytest.approx(5.0 * (d0 - last["metrics"]["dist_to_goal_m"]), abs=0.3)
+    for i, r in zip(infos, rewards, strict=True):  # env reward = ER = sum of all terms
+        assert r == pytest.approx(sum(i[f"reward_{t}"] for t in REWARD_SPEC.terms))
+        assert 0 <= i["reward_speed"] <= 0.1 and i["reward_tilt"] == 0
+    assert sum(i["reward_stall"] != 0 for i in infos) <= 3  # only while accelerating
+    assert last["metrics"]["abs_roll_deg_mean"] < 3 and last["metrics"]["abs_pitch_deg_mean"] < 3
+
+
+def test_stall_against_a_wall_ends_stuck(env):
+    wall = Terrain.from_function(
+        lambda x, y: 0.6 * ((x > 3) & (x < 4)), 16.0, 0.1, start_xy=(0, 0), start_yaw=0.0, goal_xy=(6, 0)
+    )
+    obs, _ = env.reset(options={"terrain": wall})
+    infos, _, term, trunc = drive(env, obs, lambda o: np.array([0.0, 0.0]))  # 2 m/s straight ahead
+    m = infos[-1]["metrics"]
+    assert term and m["stuck"] == 1 and m["success"] == 0 and m["rollover"] == 0
+    assert 2.5 < m["dist_to_goal_m"] < 3.6  # stopped at the wall
+    stalled = [i["reward_stall"] for i in infos[-15:]]
+    assert all(s == pytest.approx(-0.05) for s in stalled)  # -0.5 per second x 0.1 s
+
+
+def test_rollover_on_a_steep_side_slope(env):
+    slope = np.tan(np.deg2rad(55))
+    side = Terrain.from_function(
+        lambda x, y: slope * np.clip(y, -1.5, 1.5), 12.0, 0.1, start_xy=(0, 0), start_yaw=0.0, goal_xy=(5, 0)
+    )
+    obs, _ = env.reset(options={"terrain": side})
+    assert np.rad2deg(obs[K + 2]) > 45  # spawned resting on the slope, rolled
+    infos, _, term, _ = drive(env, obs, lambda o: np.array([0.0, -0.5]))
+    m = infos[-1]["metrics"]
+    assert term and m["rollover"] == 1 and m["success"] == 0
+    assert infos[0]["reward_tilt"] == pytest.approx(-0.05)
+
+
+def test_pybullet_ground_matches_the_numpy_terrain(env):
+    for index in (0, 1):  # the second one replaces the heightfield data in place
+        env.reset(options={"instance": index})
+        x, y = np.random.default_rng(index).uniform(-12, 12, (2, 100))
+        top, bottom = np.c_[x, y, np.full(100, 20.0)], np.c_[x, y, np.full(100, -20.0)]
+        rays = p.rayTestBatch(top.tolist(), bottom.tolist(), physicsClientId=env._cid)
+        z = np.array([r[3][2] for r in rays])
+        err = np.abs(z - env.terrain.height(x, y))  # triangles vs bilinear: equal at nodes, cm apart inside
+        assert np.median(err) < 0.01 and err.max() < 0.1
+
+
+def test_timeout_truncates_and_vecenv_reports_it():
+    venv = make_vec(1, seed=0, split="eval", instances=[0], max_time_s=0.5)
+    venv.reset()
+    for _ in range(5):
+        _, _, dones, infos = venv.step(np.array([[0.0, -1.0]]))  # standing still
+    assert dones[0] and infos[0]["TimeLimit.truncated"] and infos[0]["metrics"]["timeout"] == 1
+    assert "terminal_observation" in infos[0]
+    venv.close()
+
+
+def test_seeding_reproduces_terrain_and_first_steps():
+    a, b = OffroadEnv(seed=7), OffroadEnv(seed=7)
+    oa, ia = a.reset()
+    ob, ib = b.reset()
+    assert ia["instance"] == ib["instance"]
+    np.testing.assert_array_equal(a.terrain.heights, b.terrain.heights)
+    np.testing.assert_array_equal(oa, ob)
+    for t in range(5):
+        act = np.array([0.3 * np.sin(t), 0.5])
+        np.testing.assert_array_equal(a.step(act)[0], b.step(act)[0])
+    c = OffroadEnv(seed=8)
+    assert c.reset()[1]["instance"] != ia["instance"]
+    for e in (a, b, c):
+        e.close()
+
+
+def test_actions_are_clipped_and_nan_is_an_error():
+    e = OffroadEnv(split="eval", instances=[2], env_index=3)
+    o1 = (e.reset()[0], e.step(np.array([5.0, 9.0]))[0])
+    o2 = (e.reset()[0], e.step(np.array([1.0, 1.0]))[0])
+    np.testing.assert_array_equal(o1[1], o2[1])
+    assert np.all(o1[1][-2:] == 1.0)  # last action in the observation is the clipped one
+    with pytest.raises(ValueError, match="env 3.*NaN"):
+        e.step(np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match="2 entries"):
+        e.step(np.zeros(3))
+    e.close()
+    e.close()  # closing twice is fine
+    with pytest.raises(RuntimeError, match="closed"):
+        e.step(np.zeros(2))
+
+
+def test_make_vec_contract_planner_view_and_render():
+    assert EVAL_INSTANCES == 30 and REWARD_SPEC.auxiliary == ("progress", "speed", "stall", "tilt")
+    with pytest.raises(TypeError, match="bogus"):
+        make_vec(1, seed=0, bogus=3)
+    with pytest.raises(ValueError, match="vec"):
+        make_vec(1, seed=0, vec="ray")
+    venv = make_vec(2, seed=0, split="eval", instances=[0, 1, 2, 3], vec="subproc", difficulty=0.5)
+    venv.reset()
+    assert venv.get_attr("instance") == [0, 1]
+    venv.step(np.zeros((2, 2), dtype=np.float32))
+    views = venv.env_method("planner_view")
+    v = views[1]
+    assert isinstance(v, OffroadPlannerView) and isinstance(v.vehicle_params, VehicleParams)
+    assert v.terrain.name == "eval/1" and v.goal == v.terrain.goal_xy and v.dt == 0.1 and v.v_max == 4.0
+    assert len(v.pose) == 6 and v.state.shape == (4,) and v.tilt_threshold_rad == pytest.approx(np.deg2rad(35))
+    img = venv.env_method("render_rgb", indices=[0])[0]
+    assert img.shape == (256, 256, 3) and img.dtype == np.uint8 and img.std() > 5
+    venv.close()
