@@ -31,17 +31,12 @@ import numpy as np  # noqa: E402
 
 from rtw.controllers import Controller  # noqa: E402
 from rtw.evaluate import evaluate_controller, summarize  # noqa: E402
-from rtw.mppi import NavCostWeights, NavMPPIController, OffroadMPPIController  # noqa: E402
+from rtw.mppi import make_controller  # noqa: E402
 
 
 def default_controller(task: str, seed: int = 0, straight_line_goal: bool = False) -> Controller:
-    """The MPPI baseline of ``task`` with its tuned defaults; ``straight_line_goal`` replaces the nav
-    geodesic cost-to-go (a privileged global plan) by the straight-line distance (local MPPI only)."""
-    if task == "nav":
-        return NavMPPIController(weights=NavCostWeights(geodesic=not straight_line_goal), seed=seed)
-    if task == "offroad":
-        return OffroadMPPIController(seed=seed)
-    raise ValueError(f"no MPPI baseline for task {task!r}; use 'nav' or 'offroad'")
+    """The MPPI baseline of ``task`` (see :func:`rtw.mppi.make_controller`)."""
+    return make_controller(task, seed=seed, straight_line_goal=straight_line_goal)
 
 
 class _Timed:

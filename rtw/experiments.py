@@ -163,7 +163,8 @@ def evaluate_mppi_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any
     cfg = profile.run_config(job.task, "er", job.seed)
     mppi_cfg = dict(profile.data.get(job.task, {}).get("mppi", {}))
     controller = make_controller(job.task, seed=job.seed, **mppi_cfg)
-    episodes = evaluate_controller(job.task, controller, range(cfg.eval.final_instances), cfg.env, max_envs=1)
+    # dummy (in-process) envs: planner views carry whole maps/terrains
+    episodes = evaluate_controller(job.task, controller, range(cfg.eval.final_instances), cfg.env, max_envs=4)
     result = {
         "task": job.task,
         "method": "mppi",

@@ -705,3 +705,16 @@ __all__ = [
     "unicycle_rollout",
     "unicycle_step",
 ]
+
+
+def make_controller(task: str, seed: int = 0, straight_line_goal: bool = False) -> _MPPIController:
+    """The MPPI baseline of ``task`` with its tuned defaults (K = 800, T = 20 at 10 Hz = 2.0 s).
+
+    :param straight_line_goal: nav only; replace the geodesic cost-to-go (a privileged global plan
+        from the map's distance field) by the straight-line distance to the goal (local MPPI only).
+    """
+    if task == "nav":
+        return NavMPPIController(weights=NavCostWeights(geodesic=not straight_line_goal), seed=seed)
+    if task == "offroad":
+        return OffroadMPPIController(seed=seed)
+    raise ValueError(f"no MPPI baseline for task {task!r}; use 'nav' or 'offroad'")

@@ -57,7 +57,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from rtw.envs.terrain import Terrain, TerrainConfig
 from rtw.rewards import RewardSpec
-from rtw.vehicle import VehicleParams
+from rtw.vehicle_numpy import VehicleParams
 
 REWARD_SPEC = RewardSpec("goal", ("progress", "speed", "stall", "tilt"))
 METRICS: tuple[str, ...] = (
