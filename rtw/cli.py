@@ -91,9 +91,11 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(json.dumps(result["summary"], indent=2))
         return 0
     if args.command == "collect":
+        from rtw.figures import write_data_readme
         from rtw.results import collect
 
         written = collect(args.out, args.profile, args.data)
+        write_data_readme(args.data)
         print(f"collected {len(written)} files into {args.data}/")
         return 0
     if args.command == "figures":

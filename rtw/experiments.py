@@ -24,6 +24,9 @@ from rtw.training import METHODS, RunConfig, train, write_json
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
+PROXY_TASK = "offroad_proxy"
+"""Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
+PROXY_METHODS = ("er", "rr", "rtw")
 
 
 @dataclass(frozen=True)
@@ -51,13 +54,15 @@ class Profile:
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
             raise ValueError(f"profile {name!r} has no [sweep] table")
-        unknown = set(sweep) - {"tasks", "methods", "seeds", "mppi", "description"}
+        unknown = set(sweep) - {"tasks", "methods", "seeds", "mppi", "proxy", "description"}
         if unknown:
             raise ValueError(f"profile {name!r}: unknown [sweep] keys {sorted(unknown)}")
         self.tasks: list[str] = list(sweep.get("tasks", []))
         self.methods: list[str] = list(sweep.get("methods", []))
         self.seeds: list[int] = [int(s) for s in sweep.get("seeds", [])]
         self.mppi: bool = bool(sweep.get("mppi", False))
+        self.proxy: bool = bool(sweep.get("proxy", False))
+        self.proxy_config()  # validate
         bad = [m for m in self.methods if m not in METHODS]
         if bad:
             raise ValueError(f"profile {name!r}: unknown methods {bad}; known methods are {METHODS}")
@@ -86,11 +91,25 @@ class Profile:
         except (TypeError, ValueError) as exc:
             raise ValueError(f"profile {self.name!r}, [{task}]: {exc}") from exc
 
+    def proxy_config(self, seed: int = 0):
+        """The Table III proxy's :class:`rtw.proxy.ProxyConfig` from the profile's ``[proxy]`` table."""
+        from rtw.proxy import ProxyConfig
+
+        known = {f.name for f in fields(ProxyConfig)}
+        table = dict(self.data.get("proxy", {}))
+        unknown = set(table) - known
+        if unknown:
+            raise ValueError(f"profile {self.name!r}: unknown keys in [proxy]: {sorted(unknown)}")
+        env = dict(self.data.get("offroad", {}).get("env", {}))
+        return ProxyConfig(**{"seed": seed, **table, "env": {**env, **table.get("env", {})}})
+
     def jobs(self) -> list[Job]:
         """Every run of the sweep, seeds innermost-last so that early results cover all methods."""
         out = [Job(t, m, s) for s in self.seeds for t in self.tasks for m in self.methods]
         if self.mppi:
             out += [Job(t, "mppi", 0) for t in self.tasks if t != "tiny"]
+        if self.proxy and "offroad" in self.tasks:
+            out += [Job(PROXY_TASK, m, s) for s in self.seeds for m in PROXY_METHODS if m in self.methods]
         return out
 
 
@@ -136,7 +155,9 @@ def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = F
     (folder / "lock").write_text(str(os.getpid()))
     t0 = time.perf_counter()
     try:
-        if job.method == "mppi":
+        if job.task == PROXY_TASK:
+            result = evaluate_proxy_job(profile, job, Path(out), folder)
+        elif job.method == "mppi":
             result = evaluate_mppi_job(profile, job, folder)
         else:
             cfg = profile.run_config(job.task, job.method, job.seed)
@@ -161,8 +182,7 @@ def evaluate_mppi_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any
     from rtw.mppi import make_controller
 
     cfg = profile.run_config(job.task, "er", job.seed)
-    mppi_cfg = dict(profile.data.get(job.task, {}).get("mppi", {}))
-    controller = make_controller(job.task, seed=job.seed, **mppi_cfg)
+    controller = make_controller(job.task, seed=job.seed)
     # dummy (in-process) envs: planner views carry whole maps/terrains
     episodes = evaluate_controller(job.task, controller, range(cfg.eval.final_instances), cfg.env, max_envs=4)
     result = {
@@ -172,8 +192,30 @@ def evaluate_mppi_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any
         "timesteps": 0,
         "summary": summarize(job.task, episodes),
         "episodes": episodes,
-        "mppi": mppi_cfg,
+        "privileged": "the whole map/terrain, exact pose, goal (nav: geodesic cost-to-go from the distance field)",
     }
+    write_json(folder / "eval.json", result)
+    return result
+
+
+def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> dict[str, Any]:
+    """Run the Table III proxy with the trained off-road student of ``job.method``/``job.seed``."""
+    import io
+
+    from stable_baselines3 import PPO
+
+    from rtw.controllers import PolicyController
+    from rtw.proxy import run_proxy
+    from rtw.training import load_checkpoint, obs_normalizer
+
+    source = Job("offroad", job.method, job.seed)
+    if job_state(source, out, profile.name) != "done":
+        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
+    checkpoint = load_checkpoint(source.folder(out, profile.name) / "checkpoint.pt")
+    model = PPO.load(io.BytesIO(checkpoint["student"]), device="cpu")
+    controller = PolicyController(model, obs_normalizer=obs_normalizer(None, checkpoint))
+    result = {"task": PROXY_TASK, "method": job.method, "seed": job.seed, "timesteps": int(model.num_timesteps)}
+    result.update(run_proxy(controller, profile.proxy_config(seed=0)))
     write_json(folder / "eval.json", result)
     return result
 
@@ -210,24 +252,29 @@ def sweep(
         echo(f"sweep {profile.name}: nothing to do, every run is done")
         return results
     echo(f"sweep {profile.name}: {len(todo)} runs to do, backend={backend}, workers={workers}")
+    # the Table III proxy drives trained off-road students: it runs after the training jobs
+    for phase in ([j for j in todo if j.task != PROXY_TASK], [j for j in todo if j.task == PROXY_TASK]):
+        if phase:
+            results += _execute(str(profile_name), phase, str(out), workers, backend, echo)
+    return results
+
+
+def _execute(profile_name: str, jobs: list[Job], out: str, workers: int, backend: str, echo: Any) -> list[dict]:
     if backend == "ray":
         import ray
 
         if not ray.is_initialized():
             ray.init(num_cpus=workers, include_dashboard=False, ignore_reinit_error=True)
         remote = ray.remote(num_cpus=1)(_run_job_safely)
-        refs = [remote.remote(str(profile_name), j, str(out)) for j in todo]
-        for ref in refs:
-            results.append(_echo_result(ray.get(ref), echo))
-        return results
+        refs = [remote.remote(profile_name, j, out) for j in jobs]
+        return [_echo_result(ray.get(ref), echo) for ref in refs]
     if backend != "local":
         raise ValueError(f"unknown backend {backend!r}; use 'local' or 'ray'")
     if workers <= 1:
-        for job in todo:
-            results.append(_echo_result(_run_job_safely(str(profile_name), job, str(out)), echo))
-        return results
+        return [_echo_result(_run_job_safely(profile_name, job, out), echo) for job in jobs]
+    results = []
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(_run_job_safely, str(profile_name), j, str(out)) for j in todo]
+        futures = [pool.submit(_run_job_safely, profile_name, j, out) for j in jobs]
         for fut in as_completed(futures):
             results.append(_echo_result(fut.result(), echo))
     return results

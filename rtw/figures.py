@@ -1094,9 +1094,16 @@ def _weight_claims(rs: ResultSet) -> list[dict[str, str]]:
 
 def claims(rs: ResultSet, t2: pd.DataFrame, hits: pd.DataFrame) -> pd.DataFrame:
     """Every checked claim of the paper: ``claim, paper, ours, verdict, rule`` (verdicts from the data)."""
-    rows = _table2_claims(rs, t2) + _speed_claims(hits) + _weight_claims(rs)
-    df = pd.DataFrame(rows)
-    df.insert(0, "profile", rs.profile)
+    return _smoke_verdicts(rs, pd.DataFrame(_table2_claims(rs, t2) + _speed_claims(hits) + _weight_claims(rs)))
+
+
+def _smoke_verdicts(rs: ResultSet, df: pd.DataFrame) -> pd.DataFrame:
+    if rs.is_smoke and len(df):
+        # smoke runs last seconds: a verdict from them would be noise dressed as a finding
+        df["verdict"] = VERDICTS[2]
+        df["rule"] = "smoke data: seconds-long runs test the pipeline, not the method (rule not applied)"
+    if "profile" not in df:
+        df.insert(0, "profile", rs.profile)
     return df
 
 
@@ -1226,7 +1233,7 @@ def make_all(
     written += _save(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
 
     cl = claims(rs, t2, hits)
-    cl = pd.concat([cl, pd.DataFrame(_proxy_claims(t3)).assign(profile=rs.profile)], ignore_index=True)
+    cl = pd.concat([cl, _smoke_verdicts(rs, pd.DataFrame(_proxy_claims(t3)))], ignore_index=True)
     (out / "claims.csv").write_text(cl.to_csv(index=False))
     written.append(out / "claims.csv")
 

@@ -292,7 +292,7 @@ class WeightCallback(BaseCallback):
 
     :param source: the weight source (ER, RR, schedule or the RTW teacher).
     :param weighting: the wrapper that applies the weights (held directly, not via ``set_attr``).
-    :param on_iteration_end: called with the iteration's progress row (appends it to progress.csv).
+    :param on_iteration_end: called with the iteration's progress row (``Run`` appends it to progress.csv).
     :param on_iteration_start: called with the iteration index before the weights are asked
         (checkpoints are written here, after the previous PPO update).
     """
@@ -301,7 +301,7 @@ class WeightCallback(BaseCallback):
         self,
         source: WeightSource,
         weighting: RewardWeighting,
-        on_iteration_end: Callable[[dict[str, Any]], None],
+        on_iteration_end: Callable[[dict[str, Any]], None] | None = None,
         on_iteration_start: Callable[[], None] | None = None,
     ) -> None:
         super().__init__()
@@ -343,7 +343,8 @@ class WeightCallback(BaseCallback):
             if key not in ("iteration", "timesteps") and np.isfinite(value):
                 ns = "weights" if key.startswith("w_") else "teacher" if key.startswith("teacher_") else "student"
                 self.logger.record(f"{ns}/{key.removeprefix('teacher_')}", value)
-        self.on_iteration_end(row)
+        if self.on_iteration_end is not None:
+            self.on_iteration_end(row)
 
 
 # --- the run ---------------------------------------------------------------------------------------
