@@ -27,6 +27,7 @@ PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
 PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
 PROXY_METHODS = ("er", "rr", "rtw")
+PAPER_METHODS = ("er", "rr", "rtw")
 
 
 @dataclass(frozen=True)
@@ -104,8 +105,11 @@ class Profile:
         return ProxyConfig(**{"seed": seed, **table, "env": {**env, **table.get("env", {})}})
 
     def jobs(self) -> list[Job]:
-        """Every run of the sweep, seeds innermost-last so that early results cover all methods."""
-        out = [Job(t, m, s) for s in self.seeds for t in self.tasks for m in self.methods]
+        """Every run of the sweep, in the order a sweep runs them."""
+        # the paper's methods first over every seed, then the extra baselines: an interrupted sweep has
+        # the paper's comparison with the most seeds
+        groups = ([m for m in self.methods if m in PAPER_METHODS], [m for m in self.methods if m not in PAPER_METHODS])
+        out = [Job(t, m, s) for group in groups for s in self.seeds for t in self.tasks for m in group]
         if self.mppi:
             out += [Job(t, "mppi", 0) for t in self.tasks if t != "tiny"]
         if self.proxy and "offroad" in self.tasks:
