@@ -1,11 +1,17 @@
-"""Wall time per training iteration, RTW vs ER, same task, config and seed, in one run.
+"""Time per training iteration, RTW vs ER, same task, config and seed, in one run.
 
-RTW adds one teacher forward pass per iteration and a teacher PPO update every ``n_steps``
-iterations; this measures what that costs relative to the student's own iteration.
+Two figures, both from the training process's CPU time (``time.process_time``), which other processes
+on the machine do not inflate (wall time is printed beside it):
+
+- ``rtw_over_er_time_ratio``: median CPU time per iteration of an RTW run over that of an ER run
+  (after a discarded warm-up run that fills the map cache; the methods alternate). The two students
+  behave differently (different weights, different resets), so this ratio also carries that noise.
+- ``teacher_overhead_fraction``: the CPU time spent inside the teacher's ``ask``/``tell`` (its
+  forward pass and its PPO updates) per iteration, over ER's iteration time: the teacher's own cost.
 
     python benchmarks/teacher_overhead.py [--task nav] [--profile quick] [--iterations 30]
 
-Last line: ``{"rtw_over_er_time_ratio": ...}`` (target <= 1.02).
+Last line: ``{"rtw_over_er_time_ratio": ..., "teacher_overhead_fraction": ..., ...}`` (target ratio <= 1.02).
 """
 
 from __future__ import annotations
@@ -21,19 +27,43 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+import rtw.training  # noqa: E402
 from rtw.experiments import load_profile  # noqa: E402
-from rtw.training import Run  # noqa: E402
+from rtw.teacher import Teacher  # noqa: E402
 
 
-def per_iteration_seconds(task: str, method: str, profile: str, iterations: int, seed: int) -> np.ndarray:
+class TimedTeacher(Teacher):
+    """The RTW teacher, counting the CPU time of its ask/tell calls."""
+
+    cpu_s = 0.0
+
+    def ask(self):
+        t0 = time.process_time()
+        try:
+            return super().ask()
+        finally:
+            TimedTeacher.cpu_s += time.process_time() - t0
+
+    def tell(self, stats):
+        t0 = time.process_time()
+        try:
+            return super().tell(stats)
+        finally:
+            TimedTeacher.cpu_s += time.process_time() - t0
+
+
+def per_iteration_seconds(
+    task: str, method: str, profile: str, iterations: int, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """CPU and wall seconds of each iteration (warm-up iterations dropped)."""
     cfg = load_profile(profile).run_config(task, method, seed)
     cfg.total_timesteps = iterations * cfg.iteration_steps
     cfg.eval.every_iterations = 0
     cfg.checkpoint_every = 10**9
     with tempfile.TemporaryDirectory() as d:
-        Run(cfg, d).train()
-        wall = pd.read_csv(os.path.join(d, "progress.csv"))["wall_s"].to_numpy()
-    return np.diff(wall)[2:]  # drop warm-up iterations
+        rtw.training.Run(cfg, d).train()
+        df = pd.read_csv(os.path.join(d, "progress.csv"))
+    return np.diff(df["cpu_s"].to_numpy())[2:], np.diff(df["wall_s"].to_numpy())[2:]
 
 
 def main() -> None:
@@ -43,29 +73,40 @@ def main() -> None:
     p.add_argument("--iterations", type=int, default=30)
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
-    times = {"er": [], "rtw": []}
+    rtw.training.Teacher = TimedTeacher  # the training loop builds this class for method "rtw"
     t0 = time.perf_counter()
-    for _ in range(2):  # interleave to cancel drift of the machine's load
-        for method in ("er", "rtw"):
-            times[method].append(per_iteration_seconds(a.task, method, a.profile, a.iterations, a.seed))
-    er, rtw = np.concatenate(times["er"]), np.concatenate(times["rtw"])
-    ratio = float(np.median(rtw) / np.median(er))
+    per_iteration_seconds(a.task, "er", a.profile, a.iterations, a.seed)  # warm-up: map cache, imports
+    cpu = {"er": [], "rtw": []}
+    wall = {"er": [], "rtw": []}
+    n_rtw_iterations = 0
+    for order in (("er", "rtw"), ("rtw", "er")):
+        for method in order:
+            c, w = per_iteration_seconds(a.task, method, a.profile, a.iterations, a.seed)
+            cpu[method].append(c)
+            wall[method].append(w)
+            n_rtw_iterations += a.iterations if method == "rtw" else 0
+    er, rtw_ = np.concatenate(cpu["er"]), np.concatenate(cpu["rtw"])
+    ratio = float(np.median(rtw_) / np.median(er))
+    overhead = TimedTeacher.cpu_s / n_rtw_iterations / float(np.median(er))
     print(
         f"task {a.task}, profile {a.profile}, {a.iterations} iterations x 2 per method, load {os.getloadavg()[0]:.2f}"
     )
-    print(f"ER : median {1000 * np.median(er):.1f} ms per iteration")
-    print(f"RTW: median {1000 * np.median(rtw):.1f} ms per iteration")
-    print(f"RTW / ER time per iteration: {ratio:.4f} (target <= 1.02), total {time.perf_counter() - t0:.0f} s")
-    print(
-        json.dumps(
-            {
-                "rtw_over_er_time_ratio": round(ratio, 4),
-                "er_ms_per_iteration": round(1000 * float(np.median(er)), 2),
-                "rtw_ms_per_iteration": round(1000 * float(np.median(rtw)), 2),
-                "task": a.task,
-            }
+    for name, m in (("ER ", "er"), ("RTW", "rtw")):
+        print(
+            f"{name}: median {1000 * np.median(np.concatenate(cpu[m])):.1f} ms CPU, "
+            f"{1000 * np.median(np.concatenate(wall[m])):.1f} ms wall per iteration"
         )
-    )
+    print(f"teacher ask+tell: {1000 * TimedTeacher.cpu_s / n_rtw_iterations:.2f} ms CPU per iteration")
+    print(f"RTW / ER CPU time per iteration: {ratio:.4f} (target <= 1.02); teacher's own share {overhead:.4f}")
+    print(f"total {time.perf_counter() - t0:.0f} s")
+    out = {
+        "rtw_over_er_time_ratio": round(ratio, 4),
+        "teacher_overhead_fraction": round(overhead, 5),
+        "er_ms_per_iteration": round(1000 * float(np.median(er)), 2),
+        "rtw_ms_per_iteration": round(1000 * float(np.median(rtw_)), 2),
+        "task": a.task,
+    }
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

@@ -411,8 +411,9 @@ class Run:
 
             bar = tqdm(total=cfg.n_iterations, initial=len(self.rows), desc=f"{cfg.task}/{cfg.method}/s{cfg.seed}")
         started_at = len(self.rows)
-        t_start = time.perf_counter()
+        t_start, cpu_start = time.perf_counter(), time.process_time()
         wall_offset = self.rows[-1]["wall_s"] if self.rows else 0.0
+        cpu_offset = self.rows[-1].get("cpu_s", 0.0) if self.rows else 0.0
 
         class _Stop(Exception):
             pass
@@ -426,6 +427,7 @@ class Run:
 
         def iteration_end(row: dict[str, Any]) -> None:
             row["wall_s"] = wall_offset + time.perf_counter() - t_start
+            row["cpu_s"] = cpu_offset + time.process_time() - cpu_start  # this process's CPU time
             if evaluator is not None and evaluator.due(row["iteration"], cfg.n_iterations):
                 row.update(evaluator(model, env))
             self.rows.append(row)

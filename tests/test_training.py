@@ -7,7 +7,7 @@ import pytest
 from rtw.experiments import load_profile
 from rtw.training import Run, RunConfig, load_checkpoint, train
 
-TIME_COLUMNS = ["wall_s", "rollout_s"]
+TIME_COLUMNS = ["wall_s", "rollout_s", "cpu_s"]
 
 
 def tiny_cfg(method="rtw", seed=0, **kw):
