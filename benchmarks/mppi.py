@@ -6,15 +6,17 @@ collisions for nav, the PyBullet car for offroad), once per engine. Both engines
 dynamics and trajectory cost (a PyTorch transcription of ``rtw.mppi``'s, checked against it to
 round-off below), K = 800, T = 20, lambda, sigma, bounds, initial plan and seeds. NumPy's and
 PyTorch's generators differ, so the noise streams differ; an identical-noise check shows that one
-update of both engines gives the same plan. The shared settings use the information-theoretic control
+update of both engines gives the same plan (in float64; rtw.mppi runs in its default float32, whose
+plan after the same update is printed beside). The shared settings use the information-theoretic control
 cost (``control_cost_weight = 1``), the only form ``pytorch-mppi`` implements, lambda = 0.1 and no
 smoothing; ``shipped`` is rtw.mppi with the task's tuned defaults on the same episodes.
 
 Speed: the engines take turns on the same start states (interleaved, so that load changes on a shared
-machine hit all alike); ``speed_ratio_vs_pytorch_mppi`` is ours / theirs (their faster dtype), the
-worse of the two tasks. Quality: the mean over episodes of the planner's cost of the executed
-trajectory, success and steps. ``ms_per_step_<task>`` is the shipped config's median ms per control
-step in the closed loop. The last stdout line is one JSON object.
+machine hit all alike), timed in wall and in this process's CPU time; ``speed_ratio_vs_pytorch_mppi``
+is ours / theirs (their faster dtype) in wall time, the worse of the two tasks (``..._cpu``: CPU time).
+Quality: the mean over episodes of the planner's cost of the executed trajectory, success and steps.
+``ms_per_step_<task>`` is the shipped config's median ms per control step in the closed loop. The last
+stdout line is one JSON object.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from rtw.mppi import (  # noqa: E402
     unicycle_step,
 )
 from rtw.vehicle import roll_pitch_numpy, step_numpy  # noqa: E402
+from rtw.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table  # noqa: E402
 
 torch.set_num_threads(1)
 K, T = 800, 20
@@ -206,10 +209,14 @@ class Problem:
             self.u_init = np.array([0.5 * view.v_max, 0.0])
         else:
             tr, prm, dt = view.terrain, view.vehicle_params, float(view.dt)
-            rp = lambda st: roll_pitch_numpy(st, tr, prm)  # noqa: E731
+            # the controller's fast path (whole-horizon rollout, coefficient-table lookups) in the
+            # samples' float type; step_numpy / roll_pitch_numpy are the same model (checked below)
+            tables = {np.dtype(d): HeightTable(tr, d) for d in (np.float32, np.float64)}
+            rp = lambda st: roll_pitch_table(st, tables[st.dtype], prm)  # noqa: E731
             self.cost = OffroadCost(view, prm.wheelbase, OffroadCostWeights(), rp)
             self.dynamics = lambda s, u: step_numpy(s, u, tr, prm, dt)
-            self.rollout = None
+            self.rollout = lambda s, u: rollout_table(s, u, tables[u.dtype], prm, dt)
+            self.rp_reference = lambda st: roll_pitch_numpy(st, tr, prm)
             self.u_min, self.u_max = np.array([-view.max_steer, 0.0]), np.array([view.max_steer, view.v_max])
             self.u_init = np.array([0.0, 0.5 * view.v_max])
 
@@ -231,9 +238,9 @@ class Problem:
         return (TorchNav if self.task == "nav" else TorchOffroad)(self.view, self.cost, dtype)
 
 
-def ours(problem: Problem, seed: int, closed_form: bool = True) -> MPPI:
+def ours(problem: Problem, seed: int, closed_form: bool = True, dtype: str | None = None) -> MPPI:
     rollout = problem.rollout if closed_form else None
-    cfg = replace(problem.cfg, seed=seed)
+    cfg = replace(problem.cfg, seed=seed, dtype=dtype or problem.cfg.dtype)
     return MPPI(problem.dynamics, problem.cost, problem.u_min, problem.u_max, cfg, problem.u_init, rollout)
 
 
@@ -300,7 +307,9 @@ def closed_loop(problem: Problem, engine: str, seed: int, dtype: torch.dtype = t
 
 def interleaved_timing(problem: Problem, rounds: int = 6, calls: int = 10) -> dict[str, float]:
     """Median ms per command of each engine from the instance's start state, the engines taking turns
-    (``rounds`` x ``calls`` commands each) so that changes in machine load hit all of them alike."""
+    (``rounds`` x ``calls`` commands each) so that changes in machine load hit all of them alike.
+    Keys are the engine names (wall time) and ``cpu_<engine>`` (this process's CPU time,
+    ``time.process_time``, which other processes on a shared machine inflate far less)."""
     s0 = problem.state(problem.view)
     engines: dict[str, Any] = {"ours": ours(problem, 0).command}
     if problem.rollout is not None:
@@ -309,16 +318,21 @@ def interleaved_timing(problem: Problem, rounds: int = 6, calls: int = 10) -> di
         m, _ = theirs(problem, 0, dtype)
         st = torch.as_tensor(s0, dtype=dtype)
         engines[name] = lambda _s, m=m, st=st: m.command(st)
-    times: dict[str, list[float]] = {k: [] for k in engines}
+    wall: dict[str, list[float]] = {k: [] for k in engines}
+    cpu: dict[str, list[float]] = {k: [] for k in engines}
     for fn in engines.values():  # warm-up
         fn(s0)
     for _ in range(rounds):
         for name, fn in engines.items():
             for _ in range(calls):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 fn(s0)
-                times[name].append(time.perf_counter() - t0)
-    return {k: 1000.0 * float(np.median(v)) for k, v in times.items()}
+                c1, t1 = time.process_time(), time.perf_counter()
+                wall[name].append(t1 - t0)
+                cpu[name].append(c1 - c0)
+    out = {k: 1000.0 * float(np.median(v)) for k, v in wall.items()}
+    out.update({f"cpu_{k}": 1000.0 * float(np.median(v)) for k, v in cpu.items()})
+    return out
 
 
 class _FixedNoise:
@@ -330,14 +344,16 @@ class _FixedNoise:
         return self.z
 
 
-def equivalence(problem: Problem) -> tuple[float, float]:
-    """(max |cost_ours - cost_torch| over random rollouts, max |plan_ours - plan_theirs| after one update
-    with identical noise), both in float64."""
+def equivalence(problem: Problem) -> tuple[float, float, float, float]:
+    """In float64: max |cost_ours - cost_torch| (relative) over random rollouts, max |plan_ours -
+    plan_theirs| after one update with identical noise, and max |whole-horizon rollout - step loop|
+    (m); then the largest |float32 plan - float64 plan| after one update with identical noise."""
     rng = np.random.default_rng(0)
     u = rng.uniform(problem.u_min, problem.u_max, size=(K, T, problem.u_min.size))
     s0 = problem.state(problem.view)
-    m = ours(problem, 0, closed_form=False)
+    m = ours(problem, 0, closed_form=False, dtype="float64")
     states = m.rollout(s0, u)
+    rollout_err = float(np.max(np.abs(problem.rollout(s0, u) - states)[..., :2]))
     c_np = problem.cost(states, u)
     their, twin = theirs(problem, 0, torch.float64)
     ut = torch.as_tensor(u)
@@ -350,16 +366,20 @@ def equivalence(problem: Problem) -> tuple[float, float]:
     finite = np.isfinite(c_np)
     cost_err = float(np.max(np.abs(c_np[finite] - c_t[finite]) / np.maximum(1.0, np.abs(c_np[finite]))))
     z = rng.standard_normal((K, T, problem.u_min.size))
-    m.rng = _FixedNoise(z)
+    m.rng = _FixedNoise(np.ascontiguousarray(z.transpose(2, 0, 1)))  # rtw.mppi samples (nu, K, T)
     plan = m.optimize(s0)
     sig = torch.as_tensor(problem.cfg.noise_sigma, dtype=torch.float64)
     their._sample_noise = lambda shape: torch.as_tensor(z) * sig
     their.command(torch.as_tensor(s0), shift_nominal_trajectory=False)
-    return cost_err, float(np.max(np.abs(plan - their.U.numpy())))
+    m32 = ours(problem, 0, dtype="float32")
+    m32._standard_normal = lambda shape: z.transpose(2, 0, 1).astype(np.float32)
+    plan32 = m32.optimize(s0)
+    f32_err = float(np.max(np.abs(plan32 - plan)))
+    return cost_err, float(np.max(np.abs(plan - their.U.numpy()))), rollout_err, f32_err
 
 
 LABELS = {
-    "ours": "rtw.mppi (numpy f64)",
+    "ours": "rtw.mppi (numpy f32)",
     "ours_loop": "rtw.mppi, step loop",
     "torch64": "pytorch-mppi f64",
     "torch32": "pytorch-mppi f32",
@@ -371,22 +391,23 @@ def main() -> None:
     load = os.getloadavg()[0]
     print(f"K = {K}, T = {T} (2.0 s at 10 Hz), one thread; load average (1 min) {load:.2f}, {os.cpu_count()} cores")
     out: dict[str, Any] = {}
-    ratios = []
+    ratios, cpu_ratios = [], []
     for task, n in N_INSTANCES.items():
         cfg = comparison_config(task)
         problems = [Problem(task, i, cfg) for i in range(n)]
-        cost_err, plan_err = equivalence(problems[0])
+        cost_err, plan_err, rollout_err, f32_err = equivalence(problems[0])
         print(
             f"\n[{task}] {n} held-out instances through the env; shared settings: sigma {cfg.noise_sigma}, "
             f"lambda {cfg.temperature}, control cost weight 1, no smoothing"
         )
         print(
             f"  torch twin vs numpy cost: max rel. error {cost_err:.1e}; one update with identical noise: "
-            f"max plan difference {plan_err:.1e}"
+            f"max plan difference {plan_err:.1e}; whole-horizon rollout vs step loop: max position "
+            f"difference {rollout_err:.1e} m; float32 vs float64 plan, identical noise: {f32_err:.1e}"
         )
         rows: dict[str, list[dict[str, float]]] = {k: [] for k in LABELS}
         if task != "nav":
-            del rows["ours_loop"]  # the vehicle twin has no closed-form rollout: same as "ours"
+            del rows["ours_loop"]  # closed loop with the step loop: nav only (both are timed below)
         shipped = NAV_MPPI_CONFIG if task == "nav" else OFFROAD_MPPI_CONFIG
         for i, pb in enumerate(problems):
             rows["ours"].append(closed_loop(pb, "ours", seed=i))
@@ -401,8 +422,8 @@ def main() -> None:
         timing = [interleaved_timing(pb) for pb in problems[:2]]
         timed = {k: float(np.mean([t[k] for t in timing])) for k in timing[0]}
         print(
-            "  interleaved timing from the start states (ms per command, shared settings): "
-            + ", ".join(f"{LABELS[k]} {v:.2f}" for k, v in timed.items())
+            "  interleaved timing from the start states (ms per command, shared settings, wall / CPU): "
+            + ", ".join(f"{LABELS[k]} {v:.2f} / {timed['cpu_' + k]:.2f}" for k, v in timed.items() if k in LABELS)
         )
         for name, sm in summary.items():
             print(
@@ -412,17 +433,22 @@ def main() -> None:
         ms = timed["ours"]
         best_theirs = min(timed["torch64"], timed["torch32"])
         ratio = ms / best_theirs
+        cpu_ratio = timed["cpu_ours"] / min(timed["cpu_torch64"], timed["cpu_torch32"])
         ratios.append(ratio)
+        cpu_ratios.append(cpu_ratio)
         ms_shipped = summary["shipped"]["ms_per_step"]
         print(
             f"  shipped config: {ms_shipped:.2f} ms per control step = {100.0 / ms_shipped:.1f}x real time at "
-            f"10 Hz; shared settings: ours / pytorch-mppi (its faster dtype) = {ratio:.3f}"
+            f"10 Hz; shared settings: ours / pytorch-mppi (its faster dtype) = {ratio:.3f} wall, {cpu_ratio:.3f} CPU"
         )
         out[f"ms_per_step_{task}"] = ms_shipped
         out[f"realtime_factor_{task}"] = 100.0 / ms_shipped
         out[f"ms_per_step_{task}_shared_settings"] = ms
         out[f"pytorch_mppi_ms_per_step_{task}"] = best_theirs
         out[f"speed_ratio_{task}"] = ratio
+        out[f"speed_ratio_{task}_cpu"] = cpu_ratio
+        out[f"cpu_ms_per_step_{task}_shared_settings"] = timed["cpu_ours"]
+        out[f"pytorch_mppi_cpu_ms_per_step_{task}"] = min(timed["cpu_torch64"], timed["cpu_torch32"])
         if "ours_loop" in summary:
             out[f"speed_ratio_{task}_step_loop"] = timed["ours_loop"] / best_theirs
         out[f"closed_loop_cost_{task}_ours"] = summary["ours"]["cost"]
@@ -433,11 +459,15 @@ def main() -> None:
         out[f"success_{task}_shipped"] = summary["shipped"]["success"]
         out[f"twin_cost_rel_err_{task}"] = cost_err
         out[f"identical_noise_plan_diff_{task}"] = plan_err
+        out[f"rollout_vs_step_loop_max_err_m_{task}"] = rollout_err
+        out[f"float32_vs_float64_plan_diff_{task}"] = f32_err
     out["speed_ratio_vs_pytorch_mppi"] = float(max(ratios))
+    out["speed_ratio_vs_pytorch_mppi_cpu"] = float(max(cpu_ratios))
     out["load_avg_1min_start"] = load
     out["load_avg_1min_end"] = os.getloadavg()[0]
     print(
-        f"\nspeed_ratio_vs_pytorch_mppi (the worse task) = {out['speed_ratio_vs_pytorch_mppi']:.3f}; "
+        f"\nspeed_ratio_vs_pytorch_mppi (the worse task) = {out['speed_ratio_vs_pytorch_mppi']:.3f} wall, "
+        f"{out['speed_ratio_vs_pytorch_mppi_cpu']:.3f} CPU; "
         f"load average (1 min) now {out['load_avg_1min_end']:.2f}"
     )
     print(json.dumps(out))

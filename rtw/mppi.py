@@ -59,6 +59,10 @@ class MPPIConfig:
     """Polynomial order of the Savitzky-Golay filter."""
     seed: int = 0
     """Seed of the noise generator."""
+    dtype: str = "float32"
+    """Floating type of the sampled controls, rollouts and trajectory costs: ``"float32"`` (the fast
+    path: SIMD trigonometry, half the memory traffic, Box-Muller noise) or ``"float64"`` (NumPy's
+    ziggurat normals). The plan and the softmin weights are float64 either way."""
 
     def __post_init__(self) -> None:
         self.noise_sigma = tuple(float(s) for s in self.noise_sigma)
@@ -72,6 +76,8 @@ class MPPIConfig:
             raise ValueError(f"MPPIConfig.noise_sigma must be positive per input, got {self.noise_sigma}")
         if self.control_cost_weight < 0:
             raise ValueError(f"MPPIConfig.control_cost_weight must be >= 0, got {self.control_cost_weight}")
+        if self.dtype not in ("float32", "float64"):
+            raise ValueError(f"MPPIConfig.dtype must be 'float32' or 'float64', got {self.dtype!r}")
         if self.smoothing not in ("none", "savgol", "moving_average"):
             raise ValueError(
                 f"MPPIConfig.smoothing must be 'none', 'savgol' or 'moving_average', got {self.smoothing!r}"
@@ -103,6 +109,10 @@ class MPPI:
         middle of the bounds).
     :param rollout: optional ``rollout(state (nx,), controls (K, T, nu)) -> states (K, T, nx)`` computing
         the same trajectories as stepping ``dynamics`` T times, but at once (e.g. in closed form).
+
+    Sampled controls reach ``dynamics``, ``rollout`` and ``cost`` in ``config.dtype`` and, for speed,
+    laid out component-major: ``controls[..., i]`` is a contiguous (K, T) array (the (K, T, nu) array is
+    a transposed view); the built-in step-loop rollout returns states laid out the same way.
     """
 
     def __init__(
@@ -133,6 +143,10 @@ class MPPI:
         if u0.shape != (self.nu,):
             raise ValueError(f"u_init must have shape ({self.nu},), got {u0.shape}")
         self.u_init = np.clip(u0, self.u_min, self.u_max)
+        self.dtype = np.dtype(self.config.dtype)
+        self._lo = self.u_min.astype(self.dtype)[:, None, None]  # (nu, 1, 1) for component-major arrays
+        self._hi = self.u_max.astype(self.dtype)[:, None, None]
+        self._sig = self.sigma.astype(self.dtype)[:, None, None]
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
@@ -149,12 +163,27 @@ class MPPI:
         if self._rollout is not None:
             return self._rollout(state, controls)
         k, horizon, _ = controls.shape
-        x = np.broadcast_to(np.asarray(state, dtype=np.float64), (k, state.shape[-1]))
-        states = np.empty((k, horizon, x.shape[-1]))
+        dtype = controls.dtype if controls.dtype in (np.float32, np.float64) else np.dtype(np.float64)
+        x = np.broadcast_to(np.asarray(state, dtype=dtype), (k, state.shape[-1]))
+        states = np.empty((x.shape[-1], k, horizon), dtype).transpose(1, 2, 0)  # component-major
         for t in range(horizon):
             x = self.dynamics(x, controls[:, t])
             states[:, t] = x
         return states
+
+    def _standard_normal(self, shape: tuple[int, ...]) -> np.ndarray:
+        """Standard normal samples of ``shape`` in ``config.dtype`` from the seeded generator."""
+        if self.dtype == np.float64:
+            return self.rng.standard_normal(shape)
+        n = int(np.prod(shape))
+        m = (n + 1) // 2
+        u = self.rng.random((2, m), dtype=np.float32)  # Box-Muller: twice as fast as float32 ziggurat
+        r = np.sqrt(-2.0 * np.log1p(-u[0]))  # 1 - u in (0, 1]: finite log
+        a = np.float32(2.0 * np.pi) * u[1]
+        z = np.empty((2, m), np.float32)
+        np.multiply(r, np.cos(a), out=z[0])
+        np.multiply(r, np.sin(a), out=z[1])
+        return z.reshape(-1)[:n].reshape(shape)
 
     def optimize(self, state: np.ndarray) -> np.ndarray:
         """One MPPI update of the plan from ``state`` (nx,); returns the new plan (T, nu), not shifted."""
@@ -162,21 +191,29 @@ class MPPI:
         state = np.asarray(state, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(state)):
             raise ValueError(f"MPPI state must be finite, got {state}")
-        noise = self.rng.standard_normal((cfg.n_samples, cfg.horizon, self.nu)) * self.sigma
-        controls = np.minimum(np.maximum(self.plan + noise, self.u_min), self.u_max)  # (np.clip is slower)
-        noise = controls - self.plan  # the bounded perturbation is the one that was applied
-        states = self.rollout(state, controls)
-        costs = np.asarray(self.cost(states, controls), dtype=np.float64).reshape(cfg.n_samples)
+        k, horizon, nu = cfg.n_samples, cfg.horizon, self.nu
+        # component-major (nu, K, T): every input's samples are one contiguous (K, T) block
+        noise = self._standard_normal((nu, k, horizon))
+        noise *= self._sig
+        plan_t = self.plan.T.astype(self.dtype)[:, None, :]  # (nu, 1, T)
+        controls = noise + plan_t
+        np.maximum(controls, self._lo, out=controls)  # (np.clip is slower)
+        np.minimum(controls, self._hi, out=controls)
+        np.subtract(controls, plan_t, out=noise)  # the bounded perturbation is the one that was applied
+        states = self.rollout(state, controls.transpose(1, 2, 0))
+        costs = np.asarray(self.cost(states, controls.transpose(1, 2, 0)), dtype=np.float64).reshape(k)
         if cfg.control_cost_weight > 0:
-            gain = cfg.control_cost_weight * cfg.temperature * self.plan / self.sigma**2  # (T, nu)
-            costs = costs + noise.reshape(cfg.n_samples, -1) @ gain.ravel()
+            gain = (cfg.control_cost_weight * cfg.temperature * self.plan / self.sigma**2).astype(self.dtype)
+            for i in range(nu):  # lambda * sum_t U_t^T Sigma^-1 eps_t
+                costs += noise[i] @ gain[:, i]
         costs = np.where(np.isfinite(costs), costs, np.inf)
         if not np.any(np.isfinite(costs)):
             raise FloatingPointError("MPPI: every sampled trajectory has a non-finite cost")
         weights = np.exp(-(costs - costs.min()) / cfg.temperature)
         weights /= weights.sum()
-        plan = self.plan + (weights @ noise.reshape(cfg.n_samples, -1)).reshape(self.plan.shape)
-        plan = np.clip(self._smooth(plan), self.u_min, self.u_max)
+        w = weights.astype(self.dtype)
+        step = np.stack([w @ noise[i] for i in range(nu)], axis=1)  # (T, nu)
+        plan = np.clip(self._smooth(self.plan + step), self.u_min, self.u_max)
         self.plan = plan
         self.last_costs, self.last_weights, self.last_states = costs, weights, states
         return plan
@@ -215,10 +252,12 @@ def from_first(mask: np.ndarray) -> np.ndarray:
 
 def unicycle_step(state: np.ndarray, control: np.ndarray, dt: float) -> np.ndarray:
     """Unicycle (differential drive) one period ahead: state (K, 3) [x, y, yaw] m/rad, control (K, 2)
-    [v m/s, omega rad/s]; position is integrated with the heading at the middle of the period."""
+    [v m/s, omega rad/s]; position is integrated with the heading at the middle of the period.
+    Computed in float32 if both inputs are float32, else float64."""
+    dtype = np.result_type(state, control, np.float32)
     yaw_mid = state[:, 2] + 0.5 * dt * control[:, 1]
     ds = dt * control[:, 0]
-    out = np.empty_like(state, dtype=np.float64)
+    out = np.empty(state.shape, dtype=dtype)
     out[:, 0] = state[:, 0] + ds * np.cos(yaw_mid)
     out[:, 1] = state[:, 1] + ds * np.sin(yaw_mid)
     out[:, 2] = state[:, 2] + dt * control[:, 1]
@@ -226,16 +265,23 @@ def unicycle_step(state: np.ndarray, control: np.ndarray, dt: float) -> np.ndarr
 
 
 def unicycle_rollout(state: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray:
-    """:func:`unicycle_step` applied T times at once: state (3,), controls (K, T, 2) -> states (K, T, 3)."""
-    w_dt = dt * controls[..., 1]
-    yaw = state[2] + np.cumsum(w_dt, axis=1)
-    ds = dt * controls[..., 0]
+    """:func:`unicycle_step` applied T times at once: state (3,), controls (K, T, 2) -> states (K, T, 3),
+    in the controls' float type (float32 stays float32; anything else is float64). The result is a
+    component-major view (``states[..., i]`` contiguous)."""
+    dtype = controls.dtype if controls.dtype in (np.float32, np.float64) else np.dtype(np.float64)
+    x0, y0, yaw0 = (float(v) for v in np.asarray(state).reshape(-1)[:3])  # Python floats keep the dtype
+    v, w = controls[..., 0], controls[..., 1]
+    out = np.empty((3,) + controls.shape[:2], dtype)
+    w_dt = (dt * w).astype(dtype, copy=False)
+    yaw = np.cumsum(w_dt, axis=1, out=out[2])
+    yaw += yaw0
     yaw_mid = yaw - 0.5 * w_dt
-    out = np.empty(controls.shape[:2] + (3,))
-    out[..., 0] = state[0] + np.cumsum(ds * np.cos(yaw_mid), axis=1)
-    out[..., 1] = state[1] + np.cumsum(ds * np.sin(yaw_mid), axis=1)
-    out[..., 2] = yaw
-    return out
+    ds = (dt * v).astype(dtype, copy=False)
+    np.cumsum(ds * np.cos(yaw_mid), axis=1, out=out[0])
+    np.cumsum(ds * np.sin(yaw_mid), axis=1, out=out[1])
+    out[0] += x0
+    out[1] += y0
+    return out.transpose(1, 2, 0)
 
 
 def grid_bilinear(grid: np.ndarray, resolution: float, origin: Sequence[float], xy: np.ndarray) -> np.ndarray:
@@ -347,56 +393,88 @@ class NavCost:
         self.robot_radius = float(view.robot_radius)
         df = np.asarray(view.distance_field, dtype=np.float64)
         self.shape = df.shape
+        if min(self.shape) < 2:
+            raise ValueError(f"NavCost needs a distance field of at least 2 x 2 cells, got {self.shape}")
         self.res = float(view.df_resolution)
         self.origin = (float(view.df_origin[0]), float(view.df_origin[1]))
         self._df = df.ravel()
         self.cost_to_go = geodesic_cost_to_go(view, self.w.geodesic_inflation) if self.w.geodesic else None
         self._ctg = None if self.cost_to_go is None else self.cost_to_go.ravel()
+        # per cell (i, j): bilinear coefficients [v00, v01 - v00, v10 - v00, v11 - v10 - v01 + v00] of the
+        # distance field (and the cost-to-go), so that one row gather serves a whole lookup
+        grids = [df] if self.cost_to_go is None else [df, self.cost_to_go]
+        coef = []
+        for g in grids:
+            v00, v01, v10, v11 = g[:-1, :-1], g[:-1, 1:], g[1:, :-1], g[1:, 1:]
+            c = np.stack([v00, v01 - v00, v10 - v00, v11 - v10 - v01 + v00], axis=-1)
+            coef.append(np.pad(c, ((0, 1), (0, 1), (0, 0))))  # the last row/column are never a cell's base
+        table = np.concatenate(coef, axis=-1).reshape(df.size, -1)
+        self._tables = {np.dtype(np.float64): table, np.dtype(np.float32): table.astype(np.float32)}
 
     def lookup(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Clearance (m; 0 outside the grid), goal distance (m; geodesic or straight) and straight-line
-        goal distance (m) at points ``xy`` (..., 2)."""
+        goal distance (m) at points ``xy`` (..., 2), in ``xy``'s float type (float32 or float64)."""
+        xy = np.asarray(xy)
+        if xy.dtype not in (np.float32, np.float64):
+            xy = xy.astype(np.float64)
+        return self._lookup(xy[..., 0], xy[..., 1])
+
+    def _lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ny, nx = self.shape
-        x, y = xy[..., 0], xy[..., 1]
-        gx = (x - self.origin[0]) / self.res
-        gy = (y - self.origin[1]) / self.res
+        inv = 1.0 / self.res  # Python floats: float32 arrays stay float32
+        gx = (x - self.origin[0]) * inv
+        gy = (y - self.origin[1]) * inv
         inside = (gx >= 0) & (gx <= nx - 1) & (gy >= 0) & (gy <= ny - 1)
-        gx = np.minimum(np.maximum(gx, 0.0), nx - 1.0)
-        gy = np.minimum(np.maximum(gy, 0.0), ny - 1.0)
-        j0 = np.minimum(gx.astype(np.int64), nx - 2)
-        i0 = np.minimum(gy.astype(np.int64), ny - 2)
-        fx, fy = gx - j0, gy - i0
-        k = i0 * nx + j0
+        np.minimum(np.maximum(gx, 0.0, out=gx), nx - 1.0, out=gx)  # ufuncs: np.clip is slower
+        np.minimum(np.maximum(gy, 0.0, out=gy), ny - 1.0, out=gy)
+        jf = np.minimum(np.floor(gx), nx - 2.0)
+        i_f = np.minimum(np.floor(gy), ny - 2.0)
+        fx, fy = gx - jf, gy - i_f
+        i_f *= nx
+        i_f += jf
+        rows = self._tables[x.dtype].take(i_f.astype(np.intp), axis=0)  # (..., 4 or 8)
 
-        def interp(flat: np.ndarray) -> np.ndarray:
-            v00, v01, v10, v11 = flat[k], flat[k + 1], flat[k + nx], flat[k + nx + 1]
-            return (v00 + fx * (v01 - v00)) * (1 - fy) + (v10 + fx * (v11 - v10)) * fy
+        def interp(c: int) -> np.ndarray:
+            return rows[..., c] + fx * rows[..., c + 1] + fy * (rows[..., c + 2] + fx * rows[..., c + 3])
 
-        clear = interp(self._df) * inside
-        straight = np.sqrt((x - self.goal[0]) ** 2 + (y - self.goal[1]) ** 2)
+        clear = interp(0)
+        clear *= inside
+        dx, dy = x - float(self.goal[0]), y - float(self.goal[1])
+        straight = np.sqrt(dx * dx + dy * dy)
         if self._ctg is None:
             return clear, straight, straight
-        geo = interp(self._ctg)
+        geo = interp(4)
         if not inside.all():  # beyond the grid the clamped lookup is wrong: add the distance to it
-            lo = np.array(self.origin)
-            hi = lo + np.array([nx - 1, ny - 1]) * self.res
-            geo = geo + np.hypot(
-                np.clip(lo[0] - x, 0, None) + np.clip(x - hi[0], 0, None),
-                np.clip(lo[1] - y, 0, None) + np.clip(y - hi[1], 0, None),
-            )
+            lo = self.origin
+            hi = (lo[0] + (nx - 1) * self.res, lo[1] + (ny - 1) * self.res)
+            ox = np.maximum(lo[0] - x, 0.0) + np.maximum(x - hi[0], 0.0)
+            oy = np.maximum(lo[1] - y, 0.0) + np.maximum(y - hi[1], 0.0)
+            geo += np.sqrt(ox * ox + oy * oy)
         return clear, np.where(straight <= self.goal_radius, straight, geo), straight
 
     def __call__(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
         w = self.w
-        xy = states[..., :2]
-        clear, dist, straight = self.lookup(xy)
-        reached = from_first(straight <= self.goal_radius)
-        clear = clear - self.robot_radius
-        collided = from_first(clear < w.collision_margin) & ~reached
-        shortfall = np.clip(w.safe_margin - clear, 0.0, None)
-        active = ~reached
-        step = (w.goal * dist + w.clearance * shortfall**2) * active + w.collision * collided
-        return step.sum(axis=1) + w.terminal_goal * dist[:, -1] * active[:, -1]
+        x, y = states[..., 0], states[..., 1]
+        if x.dtype not in (np.float32, np.float64):
+            x, y = x.astype(np.float64), y.astype(np.float64)
+        clear, dist, straight = self._lookup(x, y)
+        horizon = x.shape[1]
+        t = np.arange(horizon)
+        reach = straight <= self.goal_radius
+        first_reach = np.where(reach.any(axis=1), reach.argmax(axis=1), horizon)  # steps before: active
+        clear -= self.robot_radius
+        hit = clear < w.collision_margin
+        first_hit = np.where(hit.any(axis=1), hit.argmax(axis=1), horizon)
+        active = t < first_reach[:, None]
+        shortfall = np.maximum(w.safe_margin - clear, 0.0)
+        step = w.goal * dist + w.clearance * shortfall * shortfall
+        step *= active
+        n_collided = np.maximum(first_reach - first_hit, 0)  # steps from the first collision on, while active
+        return (
+            step.sum(axis=1, dtype=np.float64)
+            + w.collision * n_collided
+            + w.terminal_goal * dist[:, -1].astype(np.float64) * active[:, -1]
+        )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -459,33 +537,47 @@ class OffroadCost:
         self.wheelbase = float(wheelbase)
         self.steer_prev = 0.0
         terrain = view.terrain
+        # called on (K * T, 4) states: a view when the rollout is component-major
         self.roll_pitch = roll_pitch or (lambda st: terrain.roll_pitch(st[:, 0], st[:, 1], st[:, 2]))
 
     def __call__(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
         w = self.w
         x, y, v = states[..., 0], states[..., 1], states[..., 3]
-        dist = np.sqrt((x - self.goal[0]) ** 2 + (y - self.goal[1]) ** 2)
-        reached = from_first(dist <= self.goal_radius)
-        active = ~reached
-        roll, pitch = self.roll_pitch(states.reshape(-1, states.shape[-1]))
-        roll = np.asarray(roll, dtype=np.float64).reshape(dist.shape)
-        pitch = np.asarray(pitch, dtype=np.float64).reshape(dist.shape)
+        dx, dy = x - float(self.goal[0]), y - float(self.goal[1])  # Python floats keep float32 float32
+        dist = np.sqrt(dx * dx + dy * dy)
+        horizon = dist.shape[1]
+        reach = dist <= self.goal_radius
+        first_reach = np.where(reach.any(axis=1), reach.argmax(axis=1), horizon)  # steps before: active
+        active = np.arange(horizon) < first_reach[:, None]
+        roll, pitch = self.roll_pitch(states.reshape(-1, states.shape[-1]))  # a view if component-major
+        roll = np.asarray(roll).reshape(dist.shape)
+        pitch = np.abs(np.asarray(pitch).reshape(dist.shape))
         steer = controls[..., 0]
-        lateral = np.arctan(v**2 * np.tan(steer) / (self.wheelbase * 9.81))
+        lateral = np.arctan(v * v * np.tan(steer) * (1.0 / (self.wheelbase * 9.81)))
         eff_roll = np.abs(roll + lateral)
-        limit = self.tilt_threshold if w.rollover_deg is None else np.deg2rad(w.rollover_deg)
-        over = from_first((eff_roll > limit) | (np.abs(pitch) > limit))
+        limit = self.tilt_threshold if w.rollover_deg is None else float(np.deg2rad(w.rollover_deg))
+        tipped = (eff_roll > limit) | (pitch > limit)
+        first_over = np.where(tipped.any(axis=1), tipped.argmax(axis=1), horizon)
         soft = w.tilt_fraction * self.tilt_threshold
-        excess = np.clip(eff_roll - soft, 0, None) ** 2 + np.clip(np.abs(pitch) - soft, 0, None) ** 2
-        dsteer = np.diff(steer, axis=1, prepend=self.steer_prev)
+        ex_r = np.maximum(eff_roll - soft, 0.0)
+        ex_p = np.maximum(pitch - soft, 0.0)
+        dsteer = np.empty_like(steer)
+        dsteer[:, 0] = steer[:, 0] - self.steer_prev
+        np.subtract(steer[:, 1:], steer[:, :-1], out=dsteer[:, 1:])
         step = (
             w.goal * dist
-            + w.tilt * (roll**2 + pitch**2)
-            + w.tilt_excess * excess
-            + w.speed * np.clip(1.0 - v / self.v_max, 0.0, None)
-            + w.steer_rate * dsteer**2
-        ) * active + w.rollover * (over & active)
-        return step.sum(axis=1) + w.terminal_goal * dist[:, -1] * active[:, -1]
+            + w.tilt * (roll * roll + pitch * pitch)
+            + w.tilt_excess * (ex_r * ex_r + ex_p * ex_p)
+            + w.speed * np.maximum(1.0 - v * (1.0 / self.v_max), 0.0)
+            + w.steer_rate * (dsteer * dsteer)
+        )
+        step *= active
+        n_over = np.maximum(first_reach - first_over, 0)  # steps from the first rollover on, while active
+        return (
+            step.sum(axis=1, dtype=np.float64)
+            + w.rollover * n_over
+            + w.terminal_goal * dist[:, -1].astype(np.float64) * active[:, -1]
+        )
 
 
 def load_vehicle_numpy() -> tuple[Callable[..., np.ndarray], Callable[..., tuple[np.ndarray, np.ndarray]]]:
@@ -643,6 +735,10 @@ class OffroadMPPIController(_MPPIController):
         model's NumPy twin (:func:`load_vehicle_numpy`).
     :param roll_pitch_fn: ``roll_pitch_numpy(states, terrain, params) -> (roll, pitch)``; default: the
         vehicle model's footprint roll and pitch (:func:`load_vehicle_numpy`).
+
+    With neither function given (the default) the planner uses the twin's fast path,
+    ``rtw.vehicle_numpy.rollout_table`` and ``roll_pitch_table`` on a ``HeightTable`` of the terrain in
+    ``config.dtype``: the same model as stepping ``step_numpy`` and calling ``roll_pitch_numpy``.
     """
 
     def __init__(
@@ -659,20 +755,38 @@ class OffroadMPPIController(_MPPIController):
         self.roll_pitch_fn = roll_pitch_fn
 
     def _build(self, view: Any, config: MPPIConfig) -> MPPI:
-        if self.step_fn is None or self.roll_pitch_fn is None:
-            step, roll_pitch = load_vehicle_numpy()
-            self.step_fn = self.step_fn or step
-            self.roll_pitch_fn = self.roll_pitch_fn or roll_pitch
-        terrain, params = view.terrain, view.vehicle_params
-        rp = self.roll_pitch_fn
+        terrain, params, dt = view.terrain, view.vehicle_params, float(view.dt)
         max_steer, v_max = float(view.max_steer), float(view.v_max)
+        rollout: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+        if self.step_fn is None and self.roll_pitch_fn is None:
+            # the vehicle twin's fast path: whole-horizon rollout and footprint tilt on a coefficient table
+            vn = importlib.import_module("rtw.vehicle_numpy")
+            table = vn.HeightTable(terrain, config.dtype)
+            step = vn.step_numpy
+
+            def rollout(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+                return vn.rollout_table(s, u, table, params, dt)
+
+            def roll_pitch(st: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return vn.roll_pitch_table(st, table, params)
+        else:
+            if self.step_fn is None or self.roll_pitch_fn is None:
+                default_step, default_rp = load_vehicle_numpy()
+                self.step_fn = self.step_fn or default_step
+                self.roll_pitch_fn = self.roll_pitch_fn or default_rp
+            step, rp = self.step_fn, self.roll_pitch_fn
+
+            def roll_pitch(st: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return rp(st, terrain, params)
+
         return MPPI(
-            _OffroadDynamics(self.step_fn, terrain, params, float(view.dt)),
-            OffroadCost(view, float(params.wheelbase), self.weights, lambda st: rp(st, terrain, params)),
+            _OffroadDynamics(step, terrain, params, dt),
+            OffroadCost(view, float(params.wheelbase), self.weights, roll_pitch),
             u_min=[-max_steer, 0.0],
             u_max=[max_steer, v_max],
             config=config,
             u_init=[0.0, 0.5 * v_max],
+            rollout=rollout,
         )
 
     def _update(self, planner: MPPI, view: Any) -> None:

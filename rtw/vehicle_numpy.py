@@ -120,4 +120,136 @@ def roll_pitch_numpy(state: np.ndarray, terrain: Terrain, params: VehicleParams)
     )
 
 
+class HeightTable:
+    """A terrain's bilinear surface as per-cell coefficients, for fast batched height lookups.
+
+    The same surface as :meth:`Terrain.height` (bilinear in the grid, clamped to the map edge), but one
+    row gather of four coefficients per point instead of four gathers, in ``dtype`` (float32 by
+    default: the MPPI hot path). Heights in metres, coordinates in the terrain's world frame (m).
+    """
+
+    def __init__(self, terrain: Terrain, dtype: type | np.dtype = np.float32) -> None:
+        self.dtype = np.dtype(dtype)
+        if self.dtype not in (np.float32, np.float64):
+            raise ValueError(f"HeightTable dtype must be float32 or float64, got {self.dtype}")
+        h = np.asarray(terrain.heights, dtype=np.float64)  # h[i, j] at origin + (i, j) * resolution
+        if h.ndim != 2 or min(h.shape) < 2:
+            raise ValueError(f"terrain heights must be a 2-D grid of at least 2 x 2, got {h.shape}")
+        self.shape = h.shape
+        h00, h01, h10, h11 = h[:-1, :-1], h[:-1, 1:], h[1:, :-1], h[1:, 1:]
+        coef = np.stack([h00, h01 - h00, h10 - h00, h11 - h10 - h01 + h00], axis=-1)
+        coef = np.pad(coef, ((0, 1), (0, 1), (0, 0)))  # the last row/column are never a cell's base
+        self.table = coef.reshape(h.size, 4).astype(self.dtype)
+        self.origin = (float(terrain.origin[0]), float(terrain.origin[1]))
+        self.inv_resolution = 1.0 / float(terrain.resolution)
+
+    def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Surface height (m) at world points ``x``, ``y`` (same shape), in the table's dtype."""
+        nx, ny = self.shape
+        fx = (np.asarray(x, dtype=self.dtype) - self.origin[0]) * self.inv_resolution  # Python floats:
+        fy = (np.asarray(y, dtype=self.dtype) - self.origin[1]) * self.inv_resolution  # dtype is kept
+        np.minimum(np.maximum(fx, 0.0, out=fx), nx - 1.0, out=fx)  # ufuncs: np.clip is slower
+        np.minimum(np.maximum(fy, 0.0, out=fy), ny - 1.0, out=fy)
+        i = np.minimum(np.floor(fx), nx - 2.0)
+        j = np.minimum(np.floor(fy), ny - 2.0)
+        fx -= i
+        fy -= j
+        i *= ny
+        i += j
+        r = self.table.take(i.astype(np.intp), axis=0)
+        return r[..., 0] + fy * r[..., 1] + fx * (r[..., 2] + fy * r[..., 3])
+
+
+def rollout_table(
+    state0: np.ndarray, controls: np.ndarray, table: HeightTable, params: VehicleParams, dt: float
+) -> np.ndarray:
+    """:func:`step_numpy` applied T times from one state, in the table's dtype: ``state0`` (4,),
+    ``controls`` (K, T, 2) [steer rad, speed_cmd m/s] -> states (K, T, 4) after each control.
+
+    The MPPI hot path: the per-step work is one batched height lookup of the front and rear axles and
+    a few in-place array operations; inputs that do not depend on the state are computed for all T at
+    once. The result is a component-major view (``states[..., i]`` is contiguous).
+    """
+    controls = np.asarray(controls)
+    if controls.ndim != 3 or controls.shape[2] != 2:
+        raise ValueError(f"controls must have shape (K, T, 2) = (steer, speed_cmd), got {controls.shape}")
+    s0 = np.asarray(state0, dtype=np.float64).reshape(-1)
+    if s0.shape != (4,):
+        raise ValueError(f"state0 must have shape (4,) = (x, y, yaw, v), got {s0.shape}")
+    dtype = table.dtype
+    k, horizon, _ = controls.shape
+    L = float(params.wheelbase)
+    # (T, K) contiguous per-step inputs
+    target = np.ascontiguousarray((params.speed_gain * controls[..., 1]).T, dtype=dtype)
+    tan_l = np.ascontiguousarray((np.tan(params.steer_gain * controls[..., 0]) / L).T, dtype=dtype)
+    decay = float(np.exp(-dt / params.tau_speed))
+    slope_dt = float(params.slope_gain * dt)
+    und = float(params.understeer)
+    out = np.empty((4, k, horizon), dtype)
+    x, y, yaw, v = (np.full(k, s0[i], dtype) for i in range(4))
+    px = np.empty((2, k), dtype)  # front and rear axle points
+    py = np.empty((2, k), dtype)
+    for t in range(horizon):
+        np.multiply(np.cos(yaw), L, out=px[0])
+        px[0] += x
+        px[1] = x
+        np.multiply(np.sin(yaw), L, out=py[0])
+        py[0] += y
+        py[1] = y
+        h = table.height(px, py)
+        g = h[0] - h[1]
+        g *= 1.0 / L
+        tg = target[t]
+        v1 = v - tg
+        v1 *= decay
+        v1 += tg
+        v1 -= slope_dt * g
+        vm = v + v1
+        vm *= 0.5
+        rate = vm * tan_l[t]
+        rate /= 1.0 + und * vm * vm
+        ym = 0.5 * dt * rate
+        ym += yaw
+        g *= g
+        g += 1.0
+        vh = vm * dt
+        vh /= np.sqrt(g)
+        x = x + vh * np.cos(ym)
+        y = y + vh * np.sin(ym)
+        yaw = yaw + dt * rate
+        v = v1
+        out[0, :, t], out[1, :, t], out[2, :, t], out[3, :, t] = x, y, yaw, v
+    return out.transpose(1, 2, 0)
+
+
+def roll_pitch_table(state: np.ndarray, table: HeightTable, params: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`roll_pitch_numpy` on a :class:`HeightTable`, in its dtype: roll and pitch (rad) of the car
+    resting on the terrain at ``state`` (N, >= 3) [x, y, yaw], from its footprint's edge midpoints."""
+    x, y, yaw = state[:, 0], state[:, 1], state[:, 2]
+    L, W = float(params.wheelbase), float(params.track)
+    c, s = np.cos(yaw.astype(table.dtype, copy=False)), np.sin(yaw.astype(table.dtype, copy=False))
+    n = x.shape[0]
+    px, py = np.empty((4, n), table.dtype), np.empty((4, n), table.dtype)
+    # footprint centre (x, y) + L/2 (c, s): front axle, rear axle, left and right edge midpoints
+    lc, ls, wc, ws = L * c, L * s, 0.5 * W * c, 0.5 * W * s
+    np.add(x, lc, out=px[0])
+    px[1] = x
+    np.add(y, ls, out=py[0])
+    py[1] = y
+    np.multiply(lc, 0.5, out=px[2])
+    px[2] += x
+    np.multiply(ls, 0.5, out=py[2])
+    py[2] += y
+    px[3] = px[2]
+    py[3] = py[2]
+    px[2] -= ws
+    py[2] += wc
+    px[3] += ws
+    py[3] -= wc
+    h = table.height(px, py)
+    g_f = (h[0] - h[1]) * (1.0 / L)
+    g_l = (h[2] - h[3]) * (1.0 / W)
+    return np.arctan(g_l / np.sqrt(1.0 + g_f * g_f)), -np.arctan(g_f)
+
+
 # ---------------------------------------------------------------------------- CasADi model

@@ -358,6 +358,7 @@ def generate(split: str, index: int, cfg: MapConfig, robot_radius: float = 0.27)
         m.metrics.update(draw)
         m.metrics["fill"] = float(field_occ.mean())
         m.metrics["attempts"] = float(attempt + 1)
+        m.forward_squares()  # the lidar's tables, built with the map (cached in it)
         return m
     raise RuntimeError(
         f"no {split} map {index} with clearance >= {cfg.min_clearance} m in {cfg.max_tries} tries; "
