@@ -1242,7 +1242,8 @@ def make_all(
     written.append(readme)
     report = out.parent / "REPRODUCTION.md"
     if report.exists():
-        update_report(report, label, cl, markdown_table(disp2), markdown_table(disp_t))
+        t2_md = "\n".join(f"#### {sub}\n\n{markdown_table(df)}" for sub, df in disp2)
+        update_report(report, label, cl, t2_md, markdown_table(disp_t))
         written.append(report)
     return written
 

@@ -162,10 +162,13 @@ def threshold_summary(hits: pd.DataFrame) -> pd.DataFrame:
 
 
 def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Path]:
-    """Copy the small result files of every run of ``profile`` from ``out`` into ``data`` (no checkpoints)."""
+    """Copy the small result files of every finished run of ``profile`` from ``out`` into ``data``
+    (no checkpoints; unfinished runs are left out)."""
     written = []
     src_root = Path(out) / profile
     for folder in run_folders(out, profile):
+        if not (folder / "eval.json").exists():
+            continue  # unfinished runs stay in runs/ until they finish
         dest = Path(data) / profile / folder.relative_to(src_root)
         dest.mkdir(parents=True, exist_ok=True)
         for name in RUN_FILES:

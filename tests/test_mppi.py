@@ -16,6 +16,7 @@ from rtw.envs.terrain import Terrain
 from rtw.evaluate import evaluate_controller
 from rtw.mppi import (
     MPPI,
+    NAV_MPPI_CONFIG,
     MPPIConfig,
     NavCost,
     NavCostWeights,
@@ -27,6 +28,7 @@ from rtw.mppi import (
     unicycle_step,
 )
 from rtw.vehicle import VehicleParams, roll_pitch_numpy, step_numpy
+from rtw.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table
 
 
 @dataclass
@@ -215,6 +217,8 @@ def test_bad_input_raises():
         MPPIConfig(temperature=0.0)
     with pytest.raises(ValueError, match="smoothing"):
         MPPIConfig(smoothing="kalman")
+    with pytest.raises(ValueError, match="dtype"):
+        MPPIConfig(dtype="float16")
     mppi = MPPI(dyn, cost, [0.0], [1.0], MPPIConfig(noise_sigma=(1.0,)))
     with pytest.raises(ValueError, match="finite"):
         mppi.command(np.array([np.nan]))
@@ -310,6 +314,44 @@ def drive_offroad(ctrl: Controller, terrain: Terrain, steps: int = 80) -> tuple[
         if np.hypot(s[0, 0] - view.goal[0], s[0, 1] - view.goal[1]) <= view.goal_radius:
             return True, tilt, np.array(path)
     return False, tilt, np.array(path)
+
+
+def test_fast_vehicle_path_matches_step_numpy():
+    # the off-road planner's whole-horizon rollout and footprint tilt are the vehicle twin's model
+    terrain = Terrain.generate("eval", 0)
+    params = VehicleParams()
+    rng = np.random.default_rng(0)
+    u = np.stack([rng.uniform(-0.5, 0.5, (40, 20)), rng.uniform(0.0, 3.0, (40, 20))], axis=-1)
+    s0 = np.array([0.5, -0.3, 0.4, 1.0])
+    x, steps = np.tile(s0, (40, 1)), []
+    for t in range(20):
+        x = step_numpy(x, u[:, t], terrain, params, 0.1)
+        steps.append(x)
+    ref = np.stack(steps, 1)
+    roll, pitch = roll_pitch_numpy(ref.reshape(-1, 4), terrain, params)
+    for dtype, tol in ((np.float64, 1e-12), (np.float32, 1e-4)):
+        table = HeightTable(terrain, dtype)
+        xy = rng.uniform(-12.0, 12.0, (2, 500))  # some beyond the map: clamped like Terrain.height
+        np.testing.assert_allclose(table.height(*xy), terrain.height(*xy), atol=tol)
+        states = rollout_table(s0, u.astype(dtype), table, params, 0.1)
+        assert states.dtype == dtype and states.shape == (40, 20, 4)
+        np.testing.assert_allclose(states, ref, atol=tol)
+        r, p = roll_pitch_table(states.reshape(-1, 4), table, params)
+        np.testing.assert_allclose(r, roll, atol=tol)
+        np.testing.assert_allclose(p, pitch, atol=tol)
+
+
+def test_float32_plan_matches_float64():
+    # one update from the same standard-normal draws: the float32 fast path is the float64 plan to round-off
+    view = nav_view([(3.0, 0.3, 0.6)])
+    plans = []
+    z = np.random.default_rng(3).standard_normal((2, 800, 20))
+    for dtype in ("float32", "float64"):
+        mppi = NavMPPIController()._build(view, replace(NAV_MPPI_CONFIG, dtype=dtype))
+        mppi._standard_normal = lambda shape, d=dtype: z.astype(d)
+        plans.append(mppi.optimize(np.array(view.pose)[:3]))
+        assert mppi.last_states.dtype == np.dtype(dtype)
+    np.testing.assert_allclose(plans[0], plans[1], atol=1e-4)
 
 
 def test_offroad_reaches_goal_over_gentle_bump():

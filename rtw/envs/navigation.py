@@ -74,6 +74,7 @@ METRICS: tuple[str, ...] = (
 )
 EVAL_INSTANCES = 100
 _MAX_RAY_STEPS = 10_000  # guard of the lidar loop (a ray needs at most ~2 steps per cell crossed)
+_RAY_BLOCK = 16_384  # rays per block in the lidar's first iterations (cache-sized)
 
 
 @dataclass(frozen=True)
@@ -224,27 +225,36 @@ def footprint_hits(
     m = int(math.ceil(reach / cell_size))
     o = np.arange(-m, m + 1)
     oy, ox = (a.ravel() for a in np.meshgrid(o, o, indexing="ij"))
-    fx = (x - origin[0]) / cell_size
-    fy = (y - origin[1]) / cell_size
-    ix = np.round(fx).astype(np.int64)
-    iy = np.round(fy).astype(np.int64)
-    cx_all = ix[:, None] + ox[None, :]
-    cy_all = iy[:, None] + oy[None, :]
-    inside = (cx_all >= 0) & (cx_all < nx) & (cy_all >= 0) & (cy_all < ny)
-    idx = off[:, None] + np.clip(cy_all, 0, ny - 1) * nx + np.clip(cx_all, 0, nx - 1)
-    occupied = flat[idx] | ~inside  # outside the world counts as occupied
-    # cell centre relative to robot centre [m]
-    dx = origin[0] + cx_all * cell_size - x[:, None]
-    dy = origin[1] + cy_all * cell_size - y[:, None]
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    ix = np.round((x - origin[0]) / cell_size).astype(np.int64)
+    iy = np.round((y - origin[1]) / cell_size).astype(np.int64)
+    cx_all = ix[:, None] + ox
+    cy_all = iy[:, None] + oy
+    if x.size and ix.min() >= m and iy.min() >= m and ix.max() < nx - m and iy.max() < ny - m:
+        occupied = flat[(off + iy * nx + ix)[:, None] + (oy * nx + ox)]  # all windows inside the grid
+    else:
+        inside = (cx_all >= 0) & (cx_all < nx) & (cy_all >= 0) & (cy_all < ny)
+        idx = off[:, None] + np.clip(cy_all, 0, ny - 1) * nx + np.clip(cx_all, 0, nx - 1)
+        occupied = flat[idx] | ~inside  # outside the world counts as occupied
+    # only occupied cells can collide or bound the clearance: test those (pose pi, window cell ci)
+    pi, ci = np.nonzero(occupied)
+    dx = origin[0] + cx_all[pi, ci] * cell_size - x[pi]  # cell centre relative to robot centre [m]
+    dy = origin[1] + cy_all[pi, ci] * cell_size - y[pi]
+    c, s = np.cos(yaw), np.sin(yaw)
     ac, as_ = np.abs(c), np.abs(s)
-    sep = np.abs(dx) > h + half_length * ac + half_width * as_
-    sep |= np.abs(dy) > h + half_length * as_ + half_width * ac
-    sep |= np.abs(dx * c + dy * s) > half_length + h * (ac + as_)
-    sep |= np.abs(-dx * s + dy * c) > half_width + h * (ac + as_)
-    collides = np.any(occupied & ~sep, axis=1)
-    gap = np.hypot(np.maximum(np.abs(dx) - h, 0.0), np.maximum(np.abs(dy) - h, 0.0))
-    clearance = np.min(np.where(occupied, gap, (m - 0.5) * cell_size), axis=1)
+    ex = h + half_length * ac + half_width * as_  # footprint + cell extents along the world axes
+    ey = h + half_length * as_ + half_width * ac
+    eh = h * (ac + as_)  # cell extent along the body axes
+    adx, ady = np.abs(dx), np.abs(dy)
+    c, s = c[pi], s[pi]
+    # separating axis theorem: overlap on the two world axes and the two body axes
+    touch = (adx <= ex[pi]) & (ady <= ey[pi])
+    touch &= np.abs(dx * c + dy * s) <= half_length + eh[pi]
+    touch &= np.abs(dy * c - dx * s) <= half_width + eh[pi]
+    collides = np.zeros(x.shape, dtype=bool)
+    collides[pi[touch]] = True
+    gap = np.hypot(np.maximum(adx - h, 0.0), np.maximum(ady - h, 0.0))
+    clearance = np.full(x.shape, (m - 0.5) * cell_size)
+    np.minimum.at(clearance, pi, gap)
     return collides.reshape(shape), clearance.reshape(shape)
 
 
@@ -270,6 +280,10 @@ def cast_rays(
     obstacle corner may slip past it. (Float32 is not safe here: at ~60 cells from the grid corner a
     nudge along a steep ray can fall below the float32 spacing and stall the ray on a cell boundary.)
 
+    Implementation: the ray state is one (13, R) float64 array (so that dropping finished rays is one
+    ``take``), positions are recomputed from the ray parameter ``t`` each iteration, and the first
+    iterations, where nearly all rays are alive, run in blocks of ``_RAY_BLOCK`` rays to stay in cache.
+
     :param squares: flat forward-square tables: quadrant ``q`` of the grid at ``env_offset`` starts at
         ``q * quadrant_stride + env_offset``; the world must be closed by occupied cells.
     :param quadrant_stride: offset between the quadrant tables in ``squares``.
@@ -279,59 +293,88 @@ def cast_rays(
     :param ang: ray directions [rad], shape (R,).
     :param env_offset: offset of each ray's grid in its quadrant table, shape (R,).
     """
-    f64 = np.float64
-    n = ox.shape[0]
+    n = np.shape(ox)[0]
     out = np.full(n, float(range_max))
     inv_cs = 1.0 / cell_size
-    dx, dy = np.cos(ang), np.sin(ang)
-    sx = np.where(dx >= 0, 1.0, -1.0)
-    sy = np.where(dy >= 0, 1.0, -1.0)
-    # flat table index kept in floats (exact below 2**53) so that the loop is float64 throughout
-    off = (np.asarray(env_offset, dtype=np.int64) + quadrant_stride * ((dx >= 0) + 2 * (dy >= 0))).astype(f64)
-    dx = np.where(np.abs(dx) < 1e-9, sx * 1e-9, dx)  # axis-parallel rays: no division by zero
-    dy = np.where(np.abs(dy) < 1e-9, sy * 1e-9, dy)
-    isx, isy = 1.0 / dx, 1.0 / dy
-    # far boundary of a square of side L along each axis = cell index + offset + sign * L
-    cxo, cyo = 0.5 - 0.5 * sx, 0.5 - 0.5 * sy
-    px = (np.asarray(ox, f64) - corner[0]) * inv_cs
-    py = (np.asarray(oy, f64) - corner[1]) * inv_cs
+    # ray state rows: t, px0, py0, dx, dy, cx0, cy0, sx, sy, 1/dx, 1/dy, table offset, ray index;
+    # positions and t in cells, the table offset kept in floats (exact below 2**53)
+    st = np.empty((13, n))
+    dx, dy = np.cos(ang, out=st[3]), np.sin(ang, out=st[4])
+    posx, posy = dx >= 0, dy >= 0
+    sx, sy = st[7], st[8]
+    sx[:] = np.where(posx, 1.0, -1.0)
+    sy[:] = np.where(posy, 1.0, -1.0)
+    st[11] = np.asarray(env_offset, dtype=np.int64) + quadrant_stride * (posx + 2 * posy)
+    np.copyto(dx, sx * 1e-9, where=np.abs(dx) < 1e-9)  # axis-parallel rays: no division by zero
+    np.copyto(dy, sy * 1e-9, where=np.abs(dy) < 1e-9)
+    np.divide(1.0, dx, out=st[9])
+    np.divide(1.0, dy, out=st[10])
+    px0 = np.subtract(ox, corner[0], out=st[1])
+    px0 *= inv_cs
+    py0 = np.subtract(oy, corner[1], out=st[2])
+    py0 *= inv_cs
+    st[0] = 0.0
+    # far boundary of a square of side k along x = cell index + (0.5 - 0.5 sx) + sx * k; cx0 folds in -px0
+    st[5] = 0.5 - 0.5 * sx - px0
+    st[6] = 0.5 - 0.5 * sy - py0
+    st[12] = np.arange(n)
     rmax = range_max * inv_cs
     eps = 1e-6
-    t = np.zeros(n)
-    alive = np.arange(n)
-    for _ in range(_MAX_RAY_STEPS):
-        if not alive.size:
-            break
-        ix = np.floor(px)
-        iy = np.floor(py)
-        k = squares[(off + iy * nx + ix).astype(np.int64)].astype(f64)
-        step = np.minimum((ix + cxo + sx * k - px) * isx, (iy + cyo + sy * k - py) * isy)
-        step += eps
-        hit = k == 0
-        t_next = t + step
-        done = hit | (t_next >= rmax)
-        n_done = np.count_nonzero(done)
-        if n_done:
-            if hit.any():
-                out[alive[hit]] = t[hit] * cell_size  # idempotent for frozen rays
-            if n_done == alive.size:
+
+    def march(st: np.ndarray, max_iter: int) -> np.ndarray:
+        """Advance the rays in ``st`` up to ``max_iter`` times; returns the state of the live ones."""
+        m = st.shape[1]
+        ix, iy, tx, ty = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+        for _ in range(max_iter):
+            if m == 0:
                 break
-            if 4 * n_done > alive.size or alive.size < 256:  # compact the live rays
-                keep = ~done
-                alive = alive[keep]
-                t, step = t_next[keep], step[keep]
-                dx, dy, isx, isy, sx, sy = dx[keep], dy[keep], isx[keep], isy[keep], sx[keep], sy[keep]
-                cxo, cyo, off = cxo[keep], cyo[keep], off[keep]
-                px = px[keep] + step * dx
-                py = py[keep] + step * dy
-                continue
-            step[done] = 0.0  # else freeze finished rays in place until the next compaction
-            t_next[done] = t[done]
-        t = t_next
-        px += step * dx
-        py += step * dy
-    else:  # never reached on a closed world: a ray crosses at most ~2 cells per step
-        raise RuntimeError(f"{alive.size} lidar rays did not terminate in {_MAX_RAY_STEPS} steps")
+            t, px0, py0, dx, dy, cx0, cy0, sx, sy, isx, isy, off, ray = st
+            np.multiply(t, dx, out=ix)
+            ix += px0
+            np.floor(ix, out=ix)
+            np.multiply(t, dy, out=iy)
+            iy += py0
+            np.floor(iy, out=iy)
+            np.multiply(iy, nx, out=tx)
+            tx += ix
+            tx += off
+            k = squares.take(tx.astype(np.int64)).astype(np.float64)
+            hit = k == 0
+            # ray parameter at the square's far boundary, whichever axis comes first, plus the nudge
+            ix += cx0
+            np.multiply(sx, k, out=tx)
+            tx += ix
+            tx *= isx
+            iy += cy0
+            np.multiply(sy, k, out=ty)
+            ty += iy
+            ty *= isy
+            np.minimum(tx, ty, out=tx)
+            tx += eps
+            done = tx >= rmax
+            done |= hit
+            n_done = np.count_nonzero(done)
+            if n_done:
+                if hit.any():
+                    out[ray[hit].astype(np.int64)] = t[hit] * cell_size  # idempotent for frozen rays
+                if n_done == m:
+                    return st[:, :0]
+                if 4 * n_done > m or m < 256:  # drop the finished rays
+                    t[:] = tx
+                    keep = np.flatnonzero(~done)
+                    st = st.take(keep, axis=1)
+                    m = keep.size
+                    ix, iy, tx, ty = ix[:m], iy[:m], tx[:m], ty[:m]
+                    continue
+                np.copyto(tx, t, where=done)  # else freeze them until the next compaction
+            t[:] = tx
+        return st
+
+    if n > _RAY_BLOCK:
+        st = np.concatenate([march(st[:, i : i + _RAY_BLOCK], 4) for i in range(0, n, _RAY_BLOCK)], axis=1)
+    st = march(st, _MAX_RAY_STEPS)
+    if st.shape[1]:  # never reached on a closed world: a ray crosses at most ~2 cells per step
+        raise RuntimeError(f"{st.shape[1]} lidar rays did not terminate in {_MAX_RAY_STEPS} steps")
     return out
 
 
