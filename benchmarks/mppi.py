@@ -51,7 +51,7 @@ from rtw.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table  # no
 
 torch.set_num_threads(1)
 K, T = 800, 20
-N_INSTANCES = {"nav": 6, "offroad": 4}
+N_INSTANCES = {"nav": 6, "offroad": 8}
 
 
 # ------------------------------------------------------------------------------------------ torch twins

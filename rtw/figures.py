@@ -1164,6 +1164,7 @@ ARTEFACTS = {
     "fig3_learning_curves": "Fig. 3: held-out success rate vs training steps",
     "fig4_weight_evolution": "Fig. 4: RTW's auxiliary weights vs training steps (off-road, navigation)",
     "claims": "Every checked claim with our number and the computed verdict",
+    "nav_success_by_difficulty": "Navigation success per map-difficulty band (clearance, tortuosity)",
 }
 
 
@@ -1228,6 +1229,20 @@ def make_all(
     thr_note = "Thresholds: " + ", ".join(f"{t} {100 * v:.0f} %" for t, v in THRESHOLDS.items())
     thr_note += " (see `rtw.figures.THRESHOLDS` for why off-road uses 20 %).\n\n"
     written += _write_table(out, "steps_to_threshold", tt, disp_t, "Steps to the success threshold", label, thr_note)
+
+    nav_eps = results.episode_table(rs.root, rs.profile)
+    nav_eps = nav_eps[nav_eps["task"] == "nav"] if "task" in nav_eps else nav_eps
+    bands = results.success_by_band(nav_eps) if len(nav_eps) else pd.DataFrame()
+    band_note = (
+        "Success on the held-out maps per difficulty band (pooled over seeds): narrowest passage of the map's "
+        "start-goal path (`clearance_m`, m) and tortuosity of its shortest path.\n\n"
+        if len(bands)
+        else "- **no nav results yet**\n\n"
+    )
+    bands_disp = bands.assign(success_rate=(100 * bands["success_rate"]).round(1)) if len(bands) else bands
+    written += _write_table(
+        out, "nav_success_by_difficulty", bands, bands_disp, "Navigation success by map difficulty", label, band_note
+    )
 
     written += _save(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += _save(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)

@@ -176,3 +176,32 @@ def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Pa
                 shutil.copy2(folder / name, dest / name)
                 written.append(dest / name)
     return written
+
+
+NAV_BANDS = {"clearance_m": (0.0, 0.35, 0.40, 0.50, np.inf), "tortuosity": (0.0, 1.05, 1.15, np.inf)}
+"""Difficulty bands of the navigation maps: narrowest passage (m) and path tortuosity (-)."""
+
+
+def success_by_band(episodes: pd.DataFrame, bands: dict[str, Sequence[float]] | None = None) -> pd.DataFrame:
+    """Success rate per method and difficulty band, pooled over seeds (one row per method x band).
+
+    :param episodes: rows of :func:`episode_table` for one task (needs ``method``, ``success`` and the
+        band columns, e.g. the nav maps' ``clearance_m`` and ``tortuosity``).
+    """
+    rows = []
+    for column, edges in (bands or NAV_BANDS).items():
+        if column not in episodes:
+            continue
+        cut = pd.cut(episodes[column], list(edges), right=False)
+        for (method, band), g in episodes.groupby(["method", cut], observed=True, sort=True):
+            rows.append(
+                {
+                    "method": method,
+                    "difficulty": column,
+                    "band": f"[{band.left:g}, {band.right:g})",
+                    "n_episodes": len(g),
+                    "n_maps": int(g["instance"].nunique()) if "instance" in g else len(g),
+                    "success_rate": float(g["success"].mean()),
+                }
+            )
+    return pd.DataFrame(rows)
