@@ -126,3 +126,14 @@ def test_cli_train_and_status(tmp_path, capsys):
     assert "unknown method" in capsys.readouterr().err
     assert main(["evaluate", str(tmp_path / "missing")]) == 2
     assert experiments.PROFILES
+
+
+def test_ray_backend_runs_the_same_jobs(tmp_path):
+    ray = pytest.importorskip("ray")  # optional extra: pip install "rtw[ray]"
+    jobs = [Job("tiny", "er", 0), Job("tiny", "rtw", 0)]
+    try:
+        results = sweep("smoke", tmp_path, workers=2, backend="ray", only=jobs, echo=lambda _: None)
+    finally:
+        ray.shutdown()
+    assert all("error" not in r for r in results), results
+    assert all(job_state(j, tmp_path, "smoke") == "done" for j in jobs)
