@@ -74,7 +74,17 @@ def _dispatch(args: argparse.Namespace) -> int:
             for j in profile.jobs()
             if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
         ]
-        results = experiments.sweep(args.profile, args.out, args.workers, args.backend, only=jobs)
+        from tqdm.auto import tqdm
+
+        todo = [j for j in jobs if experiments.job_state(j, Path(args.out), profile.name) != "done"]
+        with tqdm(total=len(todo), desc=f"sweep {profile.name}", unit="run") as bar:
+
+            def echo(line: str) -> None:
+                bar.write(line)
+                if line.startswith(("done ", "FAILED ")):
+                    bar.update(1)
+
+            results = experiments.sweep(args.profile, args.out, args.workers, args.backend, only=jobs, echo=echo)
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
         rows = experiments.status(args.profile, args.out)
