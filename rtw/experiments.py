@@ -20,7 +20,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from rtw.training import METHODS, RunConfig, train, write_json
+from rtw.teacher import TeacherConfig
+from rtw.training import METHODS, EvalConfig, RunConfig, StudentConfig, train, write_json
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
@@ -81,10 +82,8 @@ class Profile:
         unknown = set(section) - allowed
         if unknown:
             raise ValueError(f"profile {self.name!r}: unknown keys in [{task}]: {sorted(unknown)}")
-        for sub in ("student", "teacher", "eval"):
-            cls = {f.name: f for f in fields(RunConfig)}[sub].default_factory  # type: ignore[misc]
-            known = {f.name for f in fields(cls())}
-            unknown = set(section.get(sub, {})) - known
+        for sub, cls in (("student", StudentConfig), ("teacher", TeacherConfig), ("eval", EvalConfig)):
+            unknown = set(section.get(sub, {})) - {f.name for f in fields(cls)}
             if unknown:
                 raise ValueError(f"profile {self.name!r}: unknown keys in [{task}.{sub}]: {sorted(unknown)}")
         try:
