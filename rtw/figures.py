@@ -826,6 +826,10 @@ def weight_columns(prog: pd.DataFrame) -> list[str]:
     return [c for c in prog.columns if c.startswith("w_") and prog[c].notna().any()]
 
 
+WEIGHT_SMOOTHING = 30
+"""Fig. 4 smooths the weights with a centred running mean over 1/30 of the iterations."""
+
+
 def plot_weight_evolution(rs: ResultSet) -> Figure:
     """Fig. 4: RTW's auxiliary weights vs training steps per task, mean ± std over seeds."""
     tasks = ["offroad", "nav"] + [t for t in rs.tasks if t not in PAPER_TASKS]
@@ -844,6 +848,10 @@ def plot_weight_evolution(rs: ResultSet) -> Figure:
             grid, vals = seed_curves(prog, col)
             with _quiet():
                 mean, std = np.nanmean(vals, axis=0), np.nanstd(vals, axis=0, ddof=1 if n_seeds > 1 else 0)
+            # the sampled weights jitter with the teacher's exploration: show a centred running mean
+            window = max(1, len(grid) // WEIGHT_SMOOTHING)
+            mean = pd.Series(mean).rolling(window, center=True, min_periods=1).mean().to_numpy()
+            std = pd.Series(std).rolling(window, center=True, min_periods=1).mean().to_numpy()
             color = f"C{i}"
             ax.plot(grid, mean, color=color, lw=1.6, label=col.removeprefix("w_"))
             if n_seeds > 1:
@@ -852,7 +860,11 @@ def plot_weight_evolution(rs: ResultSet) -> Figure:
         ax.set_ylabel("weight w")
         ax.set_ylim(-0.02, 1.02)
         ax.legend(fontsize=7, title=f"{n_seeds} seeds, ± std", title_fontsize=7)
-    fig.suptitle("Fig. 4: evolution of the auxiliary reward weights chosen by the RTW teacher", fontsize=10)
+    fig.suptitle(
+        "Fig. 4: auxiliary reward weights chosen by the RTW teacher "
+        f"(running mean over 1/{WEIGHT_SMOOTHING} of training)",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0.05, 1, 0.95))
     return fig
 
