@@ -22,6 +22,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
+from rtw.training import portable_argv
+
 RUN_FILES = ("config.json", "progress.csv", "eval.json", "provenance.json")
 
 
@@ -175,6 +177,11 @@ def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Pa
             if (folder / name).exists():
                 shutil.copy2(folder / name, dest / name)
                 written.append(dest / name)
+        prov = dest / "provenance.json"
+        if prov.exists():  # committed data must not carry this machine's paths
+            info = json.loads(prov.read_text())
+            info["argv"] = portable_argv(info.get("argv", []))
+            prov.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n")
     return written
 
 

@@ -257,6 +257,11 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def portable_argv(argv: list[str]) -> list[str]:
+    """The command line without this machine's absolute paths (``/home/me/x/runs`` -> ``<path>/runs``)."""
+    return [f"<path>/{Path(a).name}" if os.path.isabs(a) else a for a in argv]
+
+
 def provenance(cfg: RunConfig) -> dict[str, Any]:
     """Git commit, package versions, machine and command line of this run."""
     root = Path(__file__).resolve().parent.parent
@@ -281,7 +286,7 @@ def provenance(cfg: RunConfig) -> dict[str, Any]:
         "python": sys.version.split()[0],
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
         "seed": cfg.seed,
-        "argv": sys.argv,
+        "argv": portable_argv(sys.argv),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
 
