@@ -14,6 +14,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+def check_weights(w: Sequence[float] | np.ndarray, k: int, name: str = "weights") -> np.ndarray:
+    """``w`` as a float64 array of shape (k,) with finite entries in [0, 1], or a ``ValueError`` naming ``name``."""
+    arr = np.asarray(w, dtype=np.float64)
+    if arr.shape != (k,):
+        raise ValueError(f"{name} must have shape ({k},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    if np.any(arr < 0.0) or np.any(arr > 1.0):
+        raise ValueError(f"{name} must lie in [0, 1], got {arr.tolist()}")
+    return arr
+
+
 @dataclass(frozen=True)
 class RewardSpec:
     """Names the primary and auxiliary reward terms of a task and their expert weights.
@@ -62,16 +74,7 @@ class RewardSpec:
 
     def validate_weights(self, w: Sequence[float] | np.ndarray) -> np.ndarray:
         """Return ``w`` as a float64 array of shape (K,), or raise a ``ValueError`` naming the problem."""
-        arr = np.asarray(w, dtype=np.float64)
-        if arr.shape != (self.n_aux,):
-            raise ValueError(
-                f"weights must have shape ({self.n_aux},) for auxiliary terms {self.auxiliary}, got shape {arr.shape}"
-            )
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"weights must be finite, got {arr.tolist()}")
-        if np.any(arr < 0.0) or np.any(arr > 1.0):
-            raise ValueError(f"weights must lie in [0, 1], got {arr.tolist()}")
-        return arr
+        return check_weights(w, self.n_aux, f"weights for auxiliary terms {self.auxiliary}")
 
     def terms_from_infos(self, infos: Sequence[Mapping]) -> np.ndarray:
         """Stack the terms of a batch of ``info`` dicts into an array of shape (n_envs, 1 + K).

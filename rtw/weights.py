@@ -13,17 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from rtw.rewards import check_weights as as_weights
 from rtw.shaping import IterationStats
-
-
-def as_weights(w: Sequence[float] | np.ndarray, k: int, name: str = "weights") -> np.ndarray:
-    """``w`` as a float64 array of shape (k,) in [0, 1], or a ``ValueError`` that names ``name``."""
-    arr = np.asarray(w, dtype=np.float64)
-    if arr.shape != (k,):
-        raise ValueError(f"{name} must have shape ({k},), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > 1):
-        raise ValueError(f"{name} must be finite and lie in [0, 1], got {arr.tolist()}")
-    return arr
 
 
 class WeightSource(ABC):
