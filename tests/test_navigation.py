@@ -84,6 +84,21 @@ def test_lidar_matches_brute_force_march():
     assert np.mean(errs > 0.01) < 0.005
 
 
+def test_lidar_tail_traversal_equals_marching_to_the_end(monkeypatch):
+    """The few-ray tail finished by one boundary traversal gives the ranges of marching every ray out."""
+    rng = np.random.default_rng(2)
+    env = nav.make_vec(64, seed=4, split="train", train_maps=16, n_beams=72)
+    env.reset()
+    for _ in range(3):
+        env.step(rng.uniform(-1, 1, (64, 2)).astype(np.float32))
+    idx = np.arange(64)
+    monkeypatch.setattr(nav, "_TAIL_RAYS", 0)
+    marched = env._lidar(idx)
+    for tail in (64, 4096):
+        monkeypatch.setattr(nav, "_TAIL_RAYS", tail)
+        np.testing.assert_allclose(env._lidar(idx), marched, atol=1e-9)
+
+
 def test_footprint_collision_exact():
     field = np.zeros((30, 30))
     field[14, 10] = 1  # one cell: x in [1.5, 1.65], y in [2.1, 2.25]

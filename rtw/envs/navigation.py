@@ -42,6 +42,7 @@ Episode metrics (``info["metrics"]`` at episode end): :data:`METRICS`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -76,6 +77,7 @@ METRICS: tuple[str, ...] = (
 EVAL_INSTANCES = 100
 _MAX_RAY_STEPS = 10_000  # guard of the lidar loop (a ray needs at most ~2 steps per cell crossed)
 _RAY_BLOCK = 16_384  # rays per block in the lidar's first iterations (cache-sized)
+_TAIL_RAYS = 64  # below this many live rays, the lidar finishes them by one full boundary traversal
 
 
 @dataclass(frozen=True)
@@ -184,6 +186,13 @@ class NavConfig:
 # geometry shared by the env and the planner view
 
 
+@functools.cache
+def _window(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat (dy, dx) cell offsets of the (2m+1) x (2m+1) window around a cell."""
+    o = np.arange(-m, m + 1)
+    return tuple(a.ravel() for a in np.meshgrid(o, o, indexing="ij"))
+
+
 def footprint_hits(
     occ: np.ndarray,
     cell_size: float,
@@ -224,22 +233,20 @@ def footprint_hits(
     h = 0.5 * cell_size
     reach = max(math.hypot(half_length, half_width), safety_distance) + h
     m = int(math.ceil(reach / cell_size))
-    o = np.arange(-m, m + 1)
-    oy, ox = (a.ravel() for a in np.meshgrid(o, o, indexing="ij"))
-    ix = np.round((x - origin[0]) / cell_size).astype(np.int64)
-    iy = np.round((y - origin[1]) / cell_size).astype(np.int64)
-    cx_all = ix[:, None] + ox
-    cy_all = iy[:, None] + oy
+    oy, ox = _window(m)
+    ix = np.rint((x - origin[0]) * (1.0 / cell_size)).astype(np.int64)
+    iy = np.rint((y - origin[1]) * (1.0 / cell_size)).astype(np.int64)
     if x.size and ix.min() >= m and iy.min() >= m and ix.max() < nx - m and iy.max() < ny - m:
         occupied = flat[(off + iy * nx + ix)[:, None] + (oy * nx + ox)]  # all windows inside the grid
     else:
+        cx_all, cy_all = ix[:, None] + ox, iy[:, None] + oy
         inside = (cx_all >= 0) & (cx_all < nx) & (cy_all >= 0) & (cy_all < ny)
         idx = off[:, None] + np.clip(cy_all, 0, ny - 1) * nx + np.clip(cx_all, 0, nx - 1)
         occupied = flat[idx] | ~inside  # outside the world counts as occupied
     # only occupied cells can collide or bound the clearance: test those (pose pi, window cell ci)
     pi, ci = np.nonzero(occupied)
-    dx = origin[0] + cx_all[pi, ci] * cell_size - x[pi]  # cell centre relative to robot centre [m]
-    dy = origin[1] + cy_all[pi, ci] * cell_size - y[pi]
+    dx = (ix[pi] + ox[ci]) * cell_size + (origin[0] - x[pi])  # cell centre relative to robot centre [m]
+    dy = (iy[pi] + oy[ci]) * cell_size + (origin[1] - y[pi])
     c, s = np.cos(yaw), np.sin(yaw)
     ac, as_ = np.abs(c), np.abs(s)
     ex = h + half_length * ac + half_width * as_  # footprint + cell extents along the world axes
@@ -255,7 +262,9 @@ def footprint_hits(
     collides[pi[touch]] = True
     gap = np.hypot(np.maximum(adx - h, 0.0), np.maximum(ady - h, 0.0))
     clearance = np.full(x.shape, (m - 0.5) * cell_size)
-    np.minimum.at(clearance, pi, gap)
+    if pi.size:  # pi is sorted (row-major nonzero): a segmented minimum, faster than np.minimum.at
+        starts = np.flatnonzero(np.diff(pi, prepend=-1))
+        clearance[pi[starts]] = np.minimum(clearance[pi[starts]], np.minimum.reduceat(gap, starts))
     return collides.reshape(shape), clearance.reshape(shape)
 
 
@@ -267,7 +276,8 @@ def cast_rays(
     corner: tuple[float, float],
     ox: np.ndarray,
     oy: np.ndarray,
-    ang: np.ndarray,
+    dir_x: np.ndarray,
+    dir_y: np.ndarray,
     env_offset: np.ndarray,
     range_max: float,
 ) -> np.ndarray:
@@ -290,36 +300,43 @@ def cast_rays(
     :param quadrant_stride: offset between the quadrant tables in ``squares``.
     :param nx: grid width (cells).
     :param corner: (x, y) [m] of the lower-left corner of cell [0, 0].
-    :param ox: ray origins x [m], shape (R,); ``oy`` likewise.
-    :param ang: ray directions [rad], shape (R,).
-    :param env_offset: offset of each ray's grid in its quadrant table, shape (R,).
+    :param ox: ray origins x [m]; ``oy`` likewise.
+    :param dir_x: unit ray directions, x component; ``dir_y`` likewise. (Directions, not angles: a
+        float64 ``cos`` of 10 k angles costs ~0.2 ms, as much as a third of the march.)
+    :param env_offset: offset of each ray's grid in its quadrant table.
+    :return: ranges [m] in the broadcast shape of all the array arguments.
     """
-    n = np.shape(ox)[0]
+    shape = np.broadcast_shapes(*(np.shape(a) for a in (ox, oy, dir_x, dir_y, env_offset)))
+    n = int(np.prod(shape))
     out = np.full(n, float(range_max))
     inv_cs = 1.0 / cell_size
     # ray state rows: t, px0, py0, dx, dy, cx0, cy0, sx, sy, 1/dx, 1/dy, table offset, ray index;
     # positions and t in cells, the table offset kept in floats (exact below 2**53)
     st = np.empty((13, n))
-    dx, dy = np.cos(ang, out=st[3]), np.sin(ang, out=st[4])
-    posx, posy = dx >= 0, dy >= 0
+    rows = st.reshape((13, *shape))  # the same memory in the rays' shape, for broadcast inputs
+    rows[3], rows[4] = dir_x, dir_y
+    dx, dy = st[3], st[4]
+    np.copysign(1.0, st[3:5], out=st[7:9])
     sx, sy = st[7], st[8]
-    sx[:] = np.where(posx, 1.0, -1.0)
-    sy[:] = np.where(posy, 1.0, -1.0)
-    st[11] = np.asarray(env_offset, dtype=np.int64) + quadrant_stride * (posx + 2 * posy)
     for d, sd in ((dx, sx), (dy, sy)):  # axis-parallel rays: no division by zero
         tiny = np.abs(d) < 1e-9
         if tiny.any():  # (a masked copyto costs ~10x this test)
             d[tiny] = sd[tiny] * 1e-9
-    np.divide(1.0, dx, out=st[9])
-    np.divide(1.0, dy, out=st[10])
-    px0 = np.subtract(ox, corner[0], out=st[1])
-    px0 *= inv_cs
-    py0 = np.subtract(oy, corner[1], out=st[2])
-    py0 *= inv_cs
+    # quadrant (sx > 0) + 2 (sy > 0) = 1.5 + sx / 2 + sy
+    off = np.multiply(sx, 0.5, out=st[11])
+    off += sy
+    off += 1.5
+    off *= quadrant_stride
+    rows[11] += env_offset
+    np.divide(1.0, st[3:5], out=st[9:11])
+    np.subtract(ox, corner[0], out=rows[1])
+    np.subtract(oy, corner[1], out=rows[2])
+    st[1:3] *= inv_cs
     st[0] = 0.0
     # far boundary of a square of side k along x = cell index + (0.5 - 0.5 sx) + sx * k; cx0 folds in -px0
-    st[5] = 0.5 - 0.5 * sx - px0
-    st[6] = 0.5 - 0.5 * sy - py0
+    c0 = np.multiply(st[7:9], -0.5, out=st[5:7])
+    c0 += 0.5
+    c0 -= st[1:3]
     st[12] = np.arange(n)
     rmax = range_max * inv_cs
     eps = 1e-6
@@ -327,32 +344,27 @@ def cast_rays(
     def march(st: np.ndarray, max_iter: int) -> np.ndarray:
         """Advance the rays in ``st`` up to ``max_iter`` times; returns the state of the live ones."""
         m = st.shape[1]
-        ix, iy, tx, ty = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+        ixy, txy, lin = np.empty((2, m)), np.empty((2, m)), np.empty(m)
         for _ in range(max_iter):
             if m == 0:
                 break
-            t, px0, py0, dx, dy, cx0, cy0, sx, sy, isx, isy, off, ray = st
-            np.multiply(t, dx, out=ix)
-            ix += px0
-            np.floor(ix, out=ix)
-            np.multiply(t, dy, out=iy)
-            iy += py0
-            np.floor(iy, out=iy)
-            np.multiply(iy, nx, out=tx)
-            tx += ix
-            tx += off
-            k = squares.take(tx.astype(np.int64)).astype(np.float64)
+            t, off, ray = st[0], st[11], st[12]
+            # x and y in one (2, m) pass each: the cell of every ray ...
+            np.multiply(t, st[3:5], out=ixy)
+            ixy += st[1:3]
+            np.floor(ixy, out=ixy)
+            np.multiply(ixy[1], nx, out=lin)
+            lin += ixy[0]
+            lin += off
+            k = squares.take(lin.astype(np.int64)).astype(np.float64)
             hit = k == 0
-            # ray parameter at the square's far boundary, whichever axis comes first, plus the nudge
-            ix += cx0
-            np.multiply(sx, k, out=tx)
-            tx += ix
-            tx *= isx
-            iy += cy0
-            np.multiply(sy, k, out=ty)
-            ty += iy
-            ty *= isy
-            np.minimum(tx, ty, out=tx)
+            # ... and its parameter at the square's far boundary, whichever axis comes first, plus the nudge
+            ixy += st[5:7]
+            np.multiply(st[7:9], k, out=txy)
+            txy += ixy
+            txy *= st[9:11]
+            tx = txy[0]
+            np.minimum(tx, txy[1], out=tx)
             tx += eps
             done = tx >= rmax
             done |= hit
@@ -367,27 +379,44 @@ def cast_rays(
                     keep = np.flatnonzero(~done)
                     st = st.take(keep, axis=1)
                     m = keep.size
-                    ix, iy, tx, ty = ix[:m], iy[:m], tx[:m], ty[:m]
+                    if m <= _TAIL_RAYS:  # a long tail of few rays costs more in call overhead than work
+                        return st
+                    ixy, txy, lin = ixy[:, :m], txy[:, :m], lin[:m]
                     continue
                 np.copyto(tx, t, where=done)  # else freeze them until the next compaction
             t[:] = tx
         return st
 
+    def traverse(st: np.ndarray) -> None:
+        """Finish the few rays in ``st`` at once: every cell boundary they cross up to ``rmax``, sorted."""
+        t, px0, py0, dx, dy, cx0, cy0, sx, sy, isx, isy, off, ray = st[:, :, None]
+        j = np.arange(1, int(np.ceil(rmax - t.min())) + 2)
+        # parameters just past each x and y boundary ahead, and the current one (not yet looked up)
+        tx = (np.floor(px0 + t * dx) + cx0 + sx * j) * isx + eps
+        ty = (np.floor(py0 + t * dy) + cy0 + sy * j) * isy + eps
+        ts = np.sort(np.concatenate([t, tx, ty], axis=1), axis=1)
+        cells = np.floor(py0 + ts * dy) * nx + np.floor(px0 + ts * dx) + off
+        # cells beyond the first hit may lie off the grid: clipped, they never count (world is closed)
+        hit = (squares.take(cells.astype(np.int64), mode="clip") == 0) & (ts < rmax)
+        first = hit.argmax(axis=1)
+        found = hit[np.arange(len(first)), first]
+        out[ray[found, 0].astype(np.int64)] = ts[found, first[found]] * cell_size
+
     if n > _RAY_BLOCK:
         st = np.concatenate([march(st[:, i : i + _RAY_BLOCK], 4) for i in range(0, n, _RAY_BLOCK)], axis=1)
     st = march(st, _MAX_RAY_STEPS)
-    if st.shape[1]:  # never reached on a closed world: a ray crosses at most ~2 cells per step
-        raise RuntimeError(f"{st.shape[1]} lidar rays did not terminate in {_MAX_RAY_STEPS} steps")
-    return out
+    if st.shape[1]:
+        traverse(st)
+    return out.reshape(shape)
 
 
 def map_ranges(m: maps.NavMap, x: np.ndarray, y: np.ndarray, ang: np.ndarray, range_max: float) -> np.ndarray:
     """Exact lidar ranges [m] on one map from points (x, y) [m] along angles ``ang`` [rad] (1-D arrays)."""
     ny, nx = m.shape
     corner = (m.origin[0] - m.cell_size / 2, m.origin[1] - m.cell_size / 2)
-    x, y, ang = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(ang, float))
+    ang = np.asarray(ang, float)
     sq = m.forward_squares().ravel()
-    return cast_rays(sq, ny * nx, nx, m.cell_size, corner, x, y, ang, np.zeros(x.shape, np.int64), range_max)
+    return cast_rays(sq, ny * nx, nx, m.cell_size, corner, x, y, np.cos(ang), np.sin(ang), 0, range_max)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -531,6 +560,7 @@ class NavigationVecEnv(VecEnv):
             self.beam_angles = np.linspace(-fov / 2, fov / 2, nb)
         else:
             self.beam_angles = np.linspace(-np.pi, np.pi, nb, endpoint=False)
+        self._beam_cos, self._beam_sin = np.cos(self.beam_angles), np.sin(self.beam_angles)
         obs_dim = nb + 4
         g = 2.0
         low = np.concatenate([np.zeros(nb), [-g, -g, -1.0, -1.0]]).astype(np.float32)
@@ -599,17 +629,22 @@ class NavigationVecEnv(VecEnv):
     # ----- observation -------------------------------------------------------------------------------
 
     def _lidar(self, idx: np.ndarray) -> np.ndarray:
-        nb = self.cfg.n_beams
         p = self.pose[idx]
-        shape = (len(idx), nb)
-        x = np.broadcast_to(p[:, 0:1], shape).ravel()
-        y = np.broadcast_to(p[:, 1:2], shape).ravel()
-        ang = (p[:, 2:3] + self.beam_angles).ravel()
-        off = np.broadcast_to(self._offsets[idx, None], shape).ravel()
-        r = cast_rays(
-            self._squares, self._qstride, self.nx, self.cell_size, self.corner, x, y, ang, off, self.cfg.range_max
+        c, s = np.cos(p[:, 2:3]), np.sin(p[:, 2:3])
+        cb, sb = self._beam_cos, self._beam_sin  # beam directions by the angle-sum identities
+        return cast_rays(
+            self._squares,
+            self._qstride,
+            self.nx,
+            self.cell_size,
+            self.corner,
+            p[:, 0:1],
+            p[:, 1:2],
+            c * cb - s * sb,
+            s * cb + c * sb,
+            self._offsets[idx, None],
+            self.cfg.range_max,
         )
-        return r.reshape(len(idx), nb)
 
     def _start_ranges(self, idx: np.ndarray) -> np.ndarray:
         """Lidar at the start pose of each env's map, cast once per map and beam layout, then cached."""
