@@ -116,20 +116,51 @@ class Profile:
         return out
 
 
-def load_profile(name_or_path: str | Path) -> Profile:
-    """Load a built-in profile by name (``smoke``, ``quick``, ``paper``) or a TOML file by path."""
+def _profile_path(name_or_path: str | Path, relative_to: Path | None = None) -> Path:
     path = Path(name_or_path)
     if path.suffix != ".toml":
         if str(name_or_path) not in PROFILES:
             raise ValueError(f"unknown profile {str(name_or_path)!r}; built-in profiles are {PROFILES}")
-        path = PROFILE_DIR / f"{name_or_path}.toml"
+        return PROFILE_DIR / f"{name_or_path}.toml"
+    if relative_to is not None and not path.is_absolute():
+        path = relative_to / path
     if not path.exists():
         raise ValueError(f"profile file {path} does not exist")
+    return path
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``over`` laid on top, table by table (values, lists included, are replaced)."""
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def _read_profile(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    if path.resolve() in seen:
+        raise ValueError(f"profile {path} extends itself (via {' -> '.join(p.name for p in seen)})")
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"profile file {path} is not valid TOML: {exc}") from exc
-    return Profile(data, path.stem)
+    base = data.pop("extends", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ValueError(f"profile {path}: 'extends' must be a profile name or a .toml path, got {base!r}")
+    return _merge(_read_profile(_profile_path(base, path.parent), (*seen, path.resolve())), data)
+
+
+def load_profile(name_or_path: str | Path) -> Profile:
+    """Load a built-in profile by name (``smoke``, ``quick``, ``paper``) or a TOML file by path.
+
+    A file may start with ``extends = "quick"`` (a built-in name, or a path relative to the file): it
+    is then that profile with the file's tables laid on top, key by key. The ablations in
+    ``rtw/profiles/ablations/`` are written this way.
+    """
+    path = _profile_path(name_or_path)
+    return Profile(_read_profile(path), path.stem)
 
 
 # --- running ------------------------------------------------------------------------------------

@@ -1,6 +1,9 @@
+from pathlib import Path
+
 import pytest
 
 from rtw import envs
+from rtw.experiments import PROFILE_DIR as PROFILES_DIR
 from rtw.experiments import PROFILES, load_profile
 from rtw.figures import PAPER_TABLE1
 
@@ -34,3 +37,39 @@ def test_builtin_profiles_load_and_cover_the_sweep():
     quick = load_profile("quick")
     for task in ("nav", "offroad"):
         assert quick.run_config(task, "rtw", 0).n_iterations >= 200  # the teacher needs hundreds of iterations
+
+
+def test_extends_lays_a_variant_over_its_base(tmp_path):
+    (tmp_path / "base.toml").write_text(
+        'extends = "quick"\n[sweep]\ntasks = ["nav"]\nmethods = ["rtw"]\nseeds = [7]\n[nav.teacher]\nhistory = 3\n'
+    )
+    (tmp_path / "variant.toml").write_text('extends = "base.toml"\n[nav.teacher]\nn_steps = 4\n')
+    p = load_profile(tmp_path / "variant.toml")
+    quick = load_profile("quick").run_config("nav", "rtw", 7)
+    cfg = p.run_config("nav", "rtw", 7)
+    assert p.name == "variant" and p.seeds == [7] and p.methods == ["rtw"]
+    assert (cfg.teacher.history, cfg.teacher.n_steps) == (3, 4)  # from both files, key by key
+    assert cfg.teacher.reward_scale == quick.teacher.reward_scale  # the rest from quick
+    assert cfg.student == quick.student and cfg.total_timesteps == quick.total_timesteps
+
+
+def test_extends_errors_name_the_problem(tmp_path):
+    (tmp_path / "a.toml").write_text('extends = "b.toml"\n')
+    (tmp_path / "b.toml").write_text('extends = "a.toml"\n')
+    with pytest.raises(ValueError, match="extends itself"):
+        load_profile(tmp_path / "a.toml")
+    (tmp_path / "c.toml").write_text('extends = "nope"\n')
+    with pytest.raises(ValueError, match="unknown profile 'nope'"):
+        load_profile(tmp_path / "c.toml")
+
+
+def test_ablation_profiles_change_one_teacher_setting_of_quick():
+    quick = load_profile("quick").run_config("nav", "rtw", 0)
+    files = sorted((Path(PROFILES_DIR) / "ablations").glob("*.toml"))
+    assert files
+    for f in files:
+        p = load_profile(f)
+        cfg = p.run_config("nav", "rtw", 0)
+        changed = [k for k, v in vars(cfg.teacher).items() if v != getattr(quick.teacher, k)]
+        assert len(changed) == 1, (f.name, changed)
+        assert cfg.student == quick.student and cfg.total_timesteps == quick.total_timesteps
