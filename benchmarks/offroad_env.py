@@ -3,7 +3,9 @@
 Control steps per second (wall clock, and per CPU-second of the env processes) of the whole env
 (physics, observation, reward, resets) driven by the straight-at-goal heuristic at 3 m/s on the
 default terrain, for one env in this process and for two envs in two subprocesses
-(``SubprocVecEnv``); the ratio is the 2-process scaling. Then the roll/pitch noise of the car
+(``SubprocVecEnv``); the ratio is the 2-process scaling. It also prints the cost of the pipe round trip
+(1 env in 1 subprocess against 1 env in-process) and the scaling of 2 independent processes with one
+env each (how a sweep uses two cores). Then the roll/pitch noise of the car
 driving at 4 m/s on flat terrain (difficulty 0): the 99th percentile of max(|roll|, |pitch|) over
 steps after the first 0.5 s of each episode (acceleration excluded).
 
@@ -62,6 +64,27 @@ def throughput(n_envs: int, vec: str, steps: int, cfg: OffroadConfig) -> tuple[f
     return n_iter * n_envs / wall, n_iter * n_envs / max(cpu, 1e-9), episodes
 
 
+def _independent_worker(steps: int, queue) -> None:
+    cfg = OffroadConfig()
+    queue.put(throughput(1, "dummy", steps, cfg)[0])
+
+
+def independent(steps: int) -> float:
+    """Total control steps/s of 2 independent processes, each stepping 1 env in-process (how a sweep
+    uses the 2 cores: one run per core)."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("forkserver")
+    queue = ctx.Queue()
+    procs = [ctx.Process(target=_independent_worker, args=(steps, queue)) for _ in range(2)]
+    for p in procs:
+        p.start()
+    rates = [queue.get() for _ in procs]
+    for p in procs:
+        p.join()
+    return sum(rates)
+
+
 def flat_tilt(episodes: int, cfg: OffroadConfig) -> tuple[float, float]:
     """p99 and max of max(|roll|, |pitch|) (degrees) at 4 m/s on flat terrain, after 0.5 s."""
     venv = make_vec(1, seed=0, split="eval", instances=list(range(episodes)), difficulty=0.0)
@@ -97,6 +120,11 @@ def main() -> None:
         f"2 envs, 2 subprocesses: {r2:.0f} control steps/s wall total, {c2:.0f} per CPU-second of the workers "
         f"({e2} episodes); wall scaling {r2 / r1:.2f}x (2.0x at best; the 2 cores are shared, see load)"
     )
+    r1s, _, _ = throughput(1, "subproc", args.steps, cfg)
+    ipc_ms = 1e3 * (1 / r1s - 1 / r1)
+    print(f"1 env in 1 subprocess: {r1s:.0f} control steps/s: {ipc_ms:.2f} ms per step in pipe round trips")
+    ri = independent(args.steps)
+    print(f"2 independent processes, 1 env each: {ri:.0f} control steps/s total, scaling {ri / r1:.2f}x")
     p99, mx = flat_tilt(10, cfg)
     print(f"flat ground at 4 m/s: |tilt| p99 {p99:.2f} deg, max {mx:.2f} deg")
     print(f"load after: {os.getloadavg()}")
@@ -108,6 +136,8 @@ def main() -> None:
                 "flat_tilt_deg": round(p99, 3),
                 "physics_hz": cfg.physics_hz,
                 "steps_per_cpu_s_1proc": round(c1, 1),
+                "ipc_ms_per_step": round(ipc_ms, 3),
+                "scaling_2proc_independent": round(ri / r1, 3),
                 "load_1min": round(os.getloadavg()[0], 2),
             }
         )
