@@ -672,6 +672,116 @@ def table3_display(t3: pd.DataFrame) -> pd.DataFrame:
 
 
 # --- steps to threshold ------------------------------------------------------------------------
+ABLATION_DIR = Path(__file__).parent / "profiles" / "ablations"
+
+
+def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
+    """Final success of every teacher ablation in ``data_dir`` (profiles of ``rtw/profiles/ablations``),
+    beside the base profile's RTW and ER on the same seeds: one row per ablation and reference.
+
+    Columns: ``variant``, ``profile``, ``change`` (the setting it changes), ``task``, ``method``,
+    ``n_seeds``, ``seeds``, ``success_mean``, ``ci_low``, ``ci_high`` (fractions) and
+    ``diff_vs_rtw`` with its 95 % bootstrap CI (this variant minus the base RTW on the same seeds).
+    """
+    from rtw.experiments import PROFILES, load_profile
+
+    root = Path(data_dir)
+    rows = []
+    base_final = results.final_table(root, base) if (root / base).exists() else pd.DataFrame()
+    for path in sorted(ABLATION_DIR.glob("*.toml")):
+        if not (root / path.stem).exists():
+            continue
+        prof = load_profile(path)
+        final = results.final_table(root, path.stem)
+        if final.empty:
+            continue
+        ref = load_profile(base) if base in PROFILES else None
+        for (task, method), g in final.groupby(["task", "method"]):
+            change = ", ".join(
+                f"{k} = {v}"
+                for k, v in vars(prof.run_config(task, method, 0).teacher).items()
+                if ref is not None and v != getattr(ref.run_config(task, method, 0).teacher, k)
+            )
+            seeds = sorted(g["seed"])
+            x = g.sort_values("seed")["success_rate"].to_numpy()
+            lo, hi = mean_ci(x)
+            b = (
+                base_final[(base_final.get("task") == task) & (base_final.get("method") == method)]
+                if len(base_final)
+                else g[:0]
+            )
+            b = b[b["seed"].isin(seeds)].sort_values("seed")["success_rate"].to_numpy()
+            d = _diff_ci(x, b) if len(b) else (float("nan"),) * 3
+            rows.append(
+                {
+                    "variant": path.stem,
+                    "profile": path.stem,
+                    "change": change,
+                    "task": task,
+                    "method": method,
+                    "n_seeds": len(seeds),
+                    "seeds": " ".join(map(str, seeds)),
+                    "success_mean": float(x.mean()),
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "diff_vs_rtw": d[0],
+                    "diff_ci_low": d[1],
+                    "diff_ci_high": d[2],
+                }
+            )
+    if not rows:
+        return pd.DataFrame()
+    out = pd.DataFrame(rows)
+    refs = []
+    for task in out["task"].unique():
+        seeds = sorted({int(s) for ss in out.loc[out["task"] == task, "seeds"] for s in ss.split()})
+        for method in ("rtw", "er", "half"):
+            g = base_final[(base_final["task"] == task) & (base_final["method"] == method)] if len(base_final) else []
+            if len(g) == 0:
+                continue
+            g = g[g["seed"].isin(seeds)].sort_values("seed")
+            x = g["success_rate"].to_numpy()
+            lo, hi = mean_ci(x)
+            refs.append(
+                {
+                    "variant": f"{base}: {method}",
+                    "profile": base,
+                    "change": "(reference)",
+                    "task": task,
+                    "method": method,
+                    "n_seeds": len(x),
+                    "seeds": " ".join(map(str, g["seed"])),
+                    "success_mean": float(x.mean()) if len(x) else float("nan"),
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "diff_vs_rtw": float("nan"),
+                    "diff_ci_low": float("nan"),
+                    "diff_ci_high": float("nan"),
+                }
+            )
+    return pd.concat([pd.DataFrame(refs), out], ignore_index=True)
+
+
+def ablation_display(ab: pd.DataFrame) -> pd.DataFrame:
+    pct = lambda v: _fmt(100 * v, 1)  # noqa: E731
+    return pd.DataFrame(
+        {
+            "Variant": ab["variant"],
+            "Change from the base profile": ab["change"],
+            "Task": ab["task"],
+            "Seeds": ab["seeds"],
+            "Success % (mean [95 % CI])": [
+                f"{pct(m)} [{pct(lo)}, {pct(hi)}]"
+                for m, lo, hi in zip(ab["success_mean"], ab["ci_low"], ab["ci_high"], strict=True)
+            ],
+            "Minus base RTW, points [95 % CI]": [
+                "" if not np.isfinite(d) else f"{pct(d)} [{pct(lo)}, {pct(hi)}]"
+                for d, lo, hi in zip(ab["diff_vs_rtw"], ab["diff_ci_low"], ab["diff_ci_high"], strict=True)
+            ],
+        }
+    )
+
+
 def threshold_hits(rs: ResultSet) -> pd.DataFrame:
     """Per run: first training step at which held-out success reaches :data:`THRESHOLDS` of its task,
     and the run's last step (``max_steps``, the censoring point when it never does)."""
@@ -1177,6 +1287,7 @@ ARTEFACTS = {
     "fig4_weight_evolution": "Fig. 4: RTW's auxiliary weights vs training steps (off-road, navigation)",
     "claims": "Every checked claim with our number and the computed verdict",
     "nav_success_by_difficulty": "Navigation success per map-difficulty band (clearance, tortuosity)",
+    "ablations": "RTW teacher ablations (one teacher setting changed each) beside RTW and ER of the same seeds",
 }
 
 
@@ -1256,6 +1367,17 @@ def make_all(
         out, "nav_success_by_difficulty", bands, bands_disp, "Navigation success by map difficulty", label, band_note
     )
 
+    ab = ablation_table(data_dir, rs.profile)
+    ab_disp = ablation_display(ab) if len(ab) else pd.DataFrame()
+    ab_note = (
+        "Teacher ablations (`rtw/profiles/ablations/`, each the base profile with one teacher setting changed), "
+        "final success on the held-out instances; the difference to RTW of the same seeds, independent bootstrap CI."
+        "\n\n"
+        if len(ab)
+        else "- **no ablation results yet** (expected under data/<ablation profile>/)\n\n"
+    )
+    written += _write_table(out, "ablations", ab, ab_disp, "RTW teacher ablations", label, ab_note)
+
     written += _save(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += _save(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
 
@@ -1270,7 +1392,7 @@ def make_all(
     report = out.parent / "REPRODUCTION.md"
     if report.exists():
         t2_md = "\n".join(f"#### {sub}\n\n{markdown_table(df)}" for sub, df in disp2)
-        update_report(report, label, cl, t2_md, markdown_table(disp_t))
+        update_report(report, label, cl, t2_md, markdown_table(disp_t), markdown_table(ab_disp) if len(ab) else "")
         written.append(report)
     return written
 
@@ -1278,7 +1400,9 @@ def make_all(
 REPORT_START, REPORT_END = "<!-- generated by make figures: start -->", "<!-- generated by make figures: end -->"
 
 
-def update_report(path: Path, label: str, cl: pd.DataFrame, table2_md: str, threshold_md: str) -> None:
+def update_report(
+    path: Path, label: str, cl: pd.DataFrame, table2_md: str, threshold_md: str, ablation_md: str = ""
+) -> None:
     """Rewrite the generated block of ``REPRODUCTION.md`` (between the two markers) from the data, so the
     report's numbers are always those of ``figures/``."""
     text = path.read_text()
@@ -1288,7 +1412,9 @@ def update_report(path: Path, label: str, cl: pd.DataFrame, table2_md: str, thre
     block = (
         f"{REPORT_START}\n\n**Data: {label}**\n\n### Claims, one by one\n\n{claims_md}\n\n"
         f"### Table II (mean ± std over seeds, next to the paper)\n\n{table2_md}\n\n"
-        f"### Steps to the success threshold (Fig. 3)\n\n{threshold_md}\n\n{REPORT_END}"
+        f"### Steps to the success threshold (Fig. 3)\n\n{threshold_md}\n\n"
+        + (f"### Teacher ablations\n\n{ablation_md}\n\n" if ablation_md else "")
+        + f"{REPORT_END}"
     )
     head, rest = text.split(REPORT_START, 1)
     tail = rest.split(REPORT_END, 1)[1]

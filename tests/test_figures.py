@@ -21,13 +21,21 @@ AUX = {"nav": ("collision", "progress", "safety"), "offroad": ("progress", "spee
 LEVEL = {"er": 0.82, "rr": 0.6, "rtw": 0.9, "schedule": 0.7}
 
 
-def _write_run(folder: Path, task: str, method: str, seed: int, rng: np.random.Generator, mppi: bool = False) -> None:
+def _write_run(
+    folder: Path,
+    task: str,
+    method: str,
+    seed: int,
+    rng: np.random.Generator,
+    mppi: bool = False,
+    level: float | None = None,
+) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "config.json").write_text(json.dumps({"task": task, "method": method, "seed": seed}))
     prov = {"git_commit": "0123456789abcdef", "git_dirty": False, "started": "2026-01-02T03:04:05+0000"}
     (folder / "provenance.json").write_text(json.dumps(prov))
     n_eps = 20
-    level = 0.5 if mppi else LEVEL.get(method, 0.5)
+    level = level if level is not None else 0.5 if mppi else LEVEL.get(method, 0.5)
     success = (rng.random(n_eps) < level).astype(float)
     eps = []
     for i, s in enumerate(success):
@@ -76,6 +84,10 @@ def make_fixture(root: Path, profile: str = "quick", seeds: tuple[int, ...] = (0
         _write_run(root / profile / task / "mppi" / "seed0", task, "mppi", 0, rng, mppi=True)
     for method in ("rtw", "er", "rr"):
         _write_run(root / profile / "offroad_proxy" / method / "seed0", "offroad_proxy", method, 0, rng)
+    if profile == "quick":  # one teacher ablation (a real profile of rtw/profiles/ablations) on two seeds
+        for seed in (0, 1):
+            folder = root / "nav_rtw_updates5" / "nav" / "rtw" / f"seed{seed}"
+            _write_run(folder, "nav", "rtw", seed, rng, level=0.3)
     return root
 
 
@@ -231,3 +243,18 @@ def test_table1_compares_a_profile_with_the_paper(tmp_path: Path) -> None:
     assert off_rows.loc["teacher.state_size", "paper_profile"] == 9
     missing, notes = figures.table1(paper_profile=tmp_path / "nope.toml")
     assert missing["paper_profile"].isna().all() and len(notes) == 2
+
+
+def test_ablation_table_is_the_statistics_of_its_runs(made: tuple[Path, Path, list[Path]]) -> None:
+    data, out, _ = made
+    ab = pd.read_csv(out / "ablations.csv")
+    row = ab[ab["variant"] == "nav_rtw_updates5"].iloc[0]
+    final = results.final_table(data, "nav_rtw_updates5")
+    base = results.final_table(data, "quick")
+    base_rtw = base[(base["task"] == "nav") & (base["method"] == "rtw") & base["seed"].isin([0, 1])]
+    assert row["change"] == "n_steps = 5" and row["seeds"] == "0 1"
+    assert row["success_mean"] == pytest.approx(final["success_rate"].mean())
+    assert row["diff_vs_rtw"] == pytest.approx(final["success_rate"].mean() - base_rtw["success_rate"].mean())
+    ref = ab[ab["variant"] == "quick: rtw"].iloc[0]
+    assert ref["seeds"] == "0 1" and ref["success_mean"] == pytest.approx(base_rtw["success_rate"].mean())
+    assert "nav_rtw_updates5" in (out / "ablations.md").read_text()
