@@ -43,8 +43,11 @@ the NumPy terrain; slopes, roll and pitch are unaffected.
 
 from __future__ import annotations
 
+import contextlib
 import functools
-from collections.abc import Sequence
+import os
+import sys
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -227,6 +230,25 @@ class OffroadPlannerView:
         return np.array([self.pose[0], self.pose[1], self.pose[5], self.speed])
 
 
+@contextlib.contextmanager
+def _c_stdout_silenced() -> Iterator[None]:
+    """Send file descriptor 1 to /dev/null for the block (output of C extensions, not Python's)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured): nothing to silence
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
 class OffroadEnv(gym.Env):
     """One car on one PyBullet client; see the module docstring for the task.
 
@@ -272,7 +294,8 @@ class OffroadEnv(gym.Env):
         self.observation_space = gym.spaces.Box(low, -low, dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
-        self._p = bullet_client.BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+        with _c_stdout_silenced():  # PyBullet's C code prints "argv[0]=" on every connect
+            self._p = bullet_client.BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
         self._cid = self._p._client  # raw client id for the hot path (BulletClient wraps every call)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
         self._p.setGravity(0, 0, -9.81)
