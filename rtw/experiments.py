@@ -186,7 +186,12 @@ def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = F
     profile = load_profile(profile_name)
     folder = job.folder(Path(out), profile.name)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "lock").write_text(str(os.getpid()))
+    key = {"task": job.task, "method": job.method, "seed": job.seed}
+    if (folder / "eval.json").exists():  # finished by another sweep since this one listed its jobs
+        s = json.loads((folder / "eval.json").read_text())["summary"]
+        return {**key, "success_rate": s["success_rate"], "time_s": s.get("time_s"), "wall_s": 0.0}
+    if not _take_lock(folder / "lock"):
+        return {**key, "skipped": "another live process is running it"}
     t0 = time.perf_counter()
     try:
         if job.task == PROXY_TASK:
@@ -254,6 +259,27 @@ def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> d
     return result
 
 
+def _take_lock(lock: Path) -> bool:
+    """Create ``lock`` holding this process id, atomically; a lock left by a dead process is taken over.
+    ``False`` if a live process holds it (two sweeps on one ``out`` folder never run a job twice)."""
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                os.kill(int(lock.read_text().strip() or "0"), 0)
+                return False
+            except (ValueError, ProcessLookupError, FileNotFoundError):
+                lock.unlink(missing_ok=True)  # stale: its process is gone
+                continue
+            except PermissionError:  # a live process of another user
+                return False
+        with os.fdopen(fd, "w") as fh:
+            fh.write(str(os.getpid()))
+        return True
+    return False
+
+
 def _run_job_safely(profile_name: str, job: Job, out: str) -> dict[str, Any]:
     try:
         return run_job(profile_name, job, out)
@@ -317,6 +343,8 @@ def _execute(profile_name: str, jobs: list[Job], out: str, workers: int, backend
 def _echo_result(r: dict[str, Any], echo: Any) -> dict[str, Any]:
     if "error" in r:
         echo(f"FAILED {r['task']}/{r['method']}/seed{r['seed']}:\n{r['error']}")
+    elif "skipped" in r:
+        echo(f"skipped {r['task']}/{r['method']}/seed{r['seed']}: {r['skipped']}")
     else:
         t = r["time_s"]
         t_txt = f"{t:.2f} s" if t is not None and t == t else "n/a"

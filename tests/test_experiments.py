@@ -41,6 +41,30 @@ def test_status_reports_partial(tmp_path):
     assert job_state(job, tmp_path, "smoke") == "partial"
 
 
+def test_a_job_held_by_a_live_process_is_skipped_and_a_stale_lock_taken_over(tmp_path):
+    import subprocess
+    import sys
+
+    from rtw.experiments import run_job
+
+    job = Job("tiny", "er", 0)
+    folder = job.folder(tmp_path, "smoke")
+    folder.mkdir(parents=True)
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (folder / "lock").write_text(str(live.pid))
+        r = run_job("smoke", job, tmp_path)
+        assert "skipped" in r and not (folder / "eval.json").exists()
+        assert job_state(job, tmp_path, "smoke") == "running"
+    finally:
+        live.kill()
+        live.wait()
+    (folder / "lock").write_text(str(live.pid))  # now a dead process's lock
+    r = run_job("smoke", job, tmp_path)
+    assert "skipped" not in r and (folder / "eval.json").exists() and not (folder / "lock").exists()
+    assert run_job("smoke", job, tmp_path)["wall_s"] == 0.0  # done meanwhile: not run again
+
+
 def test_bad_profiles_are_named(tmp_path):
     with pytest.raises(ValueError, match="unknown profile 'fast'"):
         load_profile("fast")
