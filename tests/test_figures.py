@@ -57,7 +57,9 @@ def _write_run(
     steps = (it + 1) * 1000
     speed = {"rtw": 8.0, "er": 12.0, "rr": 12.0}.get(method, 10.0)
     curve = level * (1 - np.exp(-(it + 1) / speed * 3)) + 0.03 * rng.standard_normal(20)
-    df = pd.DataFrame({"iteration": it, "timesteps": steps, "success_rate": curve})
+    df = pd.DataFrame(
+        {"iteration": it, "timesteps": steps, "success_rate": curve, "wall_s": (it + 1) * 3.0 * (seed + 1)}
+    )
     df["eval_success_rate"] = np.where(it % 2 == 1, np.clip(curve, 0, 1), np.nan)
     frac = it / 19
     for k, name in enumerate(AUX[task]):
@@ -258,3 +260,13 @@ def test_ablation_table_is_the_statistics_of_its_runs(made: tuple[Path, Path, li
     ref = ab[ab["variant"] == "quick: rtw"].iloc[0]
     assert ref["seeds"] == "0 1" and ref["success_mean"] == pytest.approx(base_rtw["success_rate"].mean())
     assert "nav_rtw_updates5" in (out / "ablations.md").read_text()
+
+
+def test_compute_table_is_the_last_progress_row_of_each_run(made: tuple[Path, Path, list[Path]]) -> None:
+    data, out, _ = made
+    ct = pd.read_csv(out / "compute_cost.csv")
+    row = ct[(ct["profile"] == "quick") & (ct["task"] == "nav")].iloc[0]
+    # nav runs of quick: er, rr, rtw, schedule x seeds 0-2; the last row's wall_s is 60 s x (seed + 1)
+    assert row["runs"] == 12
+    assert row["wall_min_median"] == pytest.approx(2.0) and row["wall_min_high"] == pytest.approx(3.0)
+    assert row["wall_h_total"] == pytest.approx(4 * (1 + 2 + 3) / 60)
