@@ -400,7 +400,10 @@ class Run:
             model = make_student(cfg, env)
             self.rows = []
         else:
-            model = PPO.load(io.BytesIO(checkpoint["student"]), env=env, device="cpu", force_reset=False)
+            # envs that can restore their state (the NumPy tasks) continue their episodes step for step;
+            # the others (PyBullet) are reset: their in-progress episodes restart on resume
+            restorable = checkpoint["env"] is not None and hasattr(raw, "load_state_dict")
+            model = PPO.load(io.BytesIO(checkpoint["student"]), env=env, device="cpu", force_reset=not restorable)
             source.load_state_dict(checkpoint["source"])
             self.rows = checkpoint["rows"]
             _restore_env_state(env, weighting, raw, checkpoint)

@@ -58,6 +58,17 @@ def test_kill_and_resume_equals_uninterrupted(tmp_path):
     assert ef == er
 
 
+def test_killed_pybullet_run_resumes_and_finishes(tmp_path):
+    """PyBullet envs cannot restore their state: a resumed off-road run resets them and carries on."""
+    cfg = load_profile("smoke").run_config("offroad", "rtw", 0)
+    cfg.total_timesteps, cfg.checkpoint_every = 6 * 32, 2
+    Run(cfg, tmp_path / "r").train(stop_after_iterations=3)  # last checkpoint after iteration 2
+    resumed = train(cfg, tmp_path / "r")
+    p = pd.read_csv(resumed.dir / "progress.csv")
+    assert p["iteration"].tolist() == list(range(6)) and p["timesteps"].iloc[-1] == 6 * 32
+    assert (resumed.dir / "eval.json").exists()
+
+
 def test_finished_run_is_not_retrained(tmp_path):
     run = train(tiny_cfg("er"), tmp_path / "r")
     mtime = (run.dir / "eval.json").stat().st_mtime_ns
