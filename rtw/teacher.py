@@ -8,7 +8,8 @@ Reward: the student's primary reward.
 Choices the paper leaves open are explicit fields of :class:`TeacherConfig` (see
 ``docs/decisions.md`` for why the defaults are what they are):
 
-- ``w = clip((a + 1) / 2, 0, 1)`` with the policy's initial mean ``a ~ 0`` (``w ~ 0.5``) and
+- ``w = clip((a + 1) / 2, 0, 1)`` with the policy's initial mean ``a ~ 0`` (``w ~ 0.5``;
+  ``initial_weight`` moves it) and
   ``log_std_init = -1`` (``sigma_w ~ 0.18``; SB3's default 0 clips a third of the samples to 0 or 1).
 - Teacher reward, ``reward``: ``"primary_per_step"`` (the paper's words: mean primary reward per
   step), ``"primary_per_episode"`` (total primary reward / episodes ended; with a goal bonus this is
@@ -64,6 +65,9 @@ class TeacherConfig:
     gae_lambda: float = 0.95
     """GAE lambda of the teacher."""
     log_std_init: float = -1.0
+    initial_weight: float = 0.5
+    """Mean weight of the untrained teacher, in [0, 1] (the bias of its action layer, ``a = 2 w - 1``;
+    the action layer's weights start near 0). 1.0 starts from the expert weights."""
     """Initial log std of the teacher's Gaussian action (in the [-1, 1] action space)."""
     net_arch: list[int] = field(default_factory=lambda: [64, 64])
     """Hidden layers of the teacher's policy and value networks."""
@@ -100,6 +104,8 @@ class TeacherConfig:
             raise ValueError("teacher gamma and gae_lambda must lie in [0, 1]")
         if self.learning_rate <= 0:
             raise ValueError(f"teacher learning_rate must be > 0, got {self.learning_rate}")
+        if not 0.0 <= self.initial_weight <= 1.0:
+            raise ValueError(f"teacher initial_weight must lie in [0, 1], got {self.initial_weight}")
 
 
 class _SpacesOnly(gym.Env):
@@ -155,8 +161,10 @@ class Teacher(WeightSource):
             verbose=0,
         )
         self.model.set_logger(configure(None, []))
-        # initial history: weights at their initial mean (0.5), no reward yet
-        first = np.concatenate([np.full(n_aux, 0.5), np.zeros(n_aux + 1)])
+        with th.no_grad():
+            self.model.policy.action_net.bias.fill_(2.0 * cfg.initial_weight - 1.0)
+        # initial history: weights at their initial mean, no reward yet
+        first = np.concatenate([np.full(n_aux, cfg.initial_weight), np.zeros(n_aux + 1)])
         self.frames: deque[np.ndarray] = deque([first] * cfg.history, maxlen=cfg.history)
         self.pending: dict[str, Any] | None = None  # transition waiting for its reward
         self.current: dict[str, Any] | None = None  # transition of the running iteration

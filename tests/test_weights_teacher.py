@@ -67,6 +67,15 @@ def test_teacher_initial_weights_near_half_with_small_spread():
     assert np.mean((ws == 0) | (ws == 1)) < 0.02
 
 
+def test_teacher_initial_weight_moves_the_untrained_mean():
+    t = Teacher(3, TeacherConfig(initial_weight=0.8), seed=1)
+    ws = np.array([t.ask() for _ in range(200)])
+    assert abs(np.median(ws) - 0.8) < 0.05 and t.observation()[:3].tolist() == pytest.approx([0.8] * 3)
+    t1 = Teacher(3, TeacherConfig(initial_weight=1.0), seed=2)
+    expert = np.array([t1.ask() for _ in range(200)])
+    assert np.mean(expert == 1.0) > 0.3 and expert.mean() > 0.85  # half the samples clip at the expert's 1
+
+
 def test_teacher_state_roundtrip_continues_identically():
     import torch
 
@@ -99,6 +108,7 @@ def test_teacher_state_roundtrip_continues_identically():
         ({"n_steps": 0}, "n_steps"),
         ({"reward_lag": 2}, "reward_lag"),
         ({"batch_size": 20, "n_steps": 10}, "batch_size"),
+        ({"initial_weight": 1.5}, "initial_weight"),
     ],
 )
 def test_bad_teacher_config(kwargs, match):
