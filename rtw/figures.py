@@ -1542,12 +1542,17 @@ Small files only (no checkpoints): one folder per run,
   this file. `offroad_proxy/` holds the Table III simulation proxy.
 
 `make figures` shows `data/quick` when it exists, else `data/smoke` (labelled as smoke: those runs take seconds
-and their numbers mean nothing).
+and their numbers mean nothing). Two more kinds of result set sit beside them, each named after its profile
+file: `nav_rtw_*`, the teacher ablations (`rtw/profiles/ablations/`, shown in `figures/ablations.md`), and
+`offroad_hard*`, the off-road calibration probes at the env's default difficulty
+(`rtw/profiles/calibration/`).
 
 ## Refresh from `runs/`
 
     rtw sweep --profile quick --out runs      # train (resumes; `make sweep`)
     rtw collect --profile quick --out runs --data data   # copy the small files here (`make collect`)
+    rtw sweep --profile rtw/profiles/ablations/nav_rtw_updates5.toml --out runs   # an ablation, likewise
+    rtw collect --profile nav_rtw_updates5 --out runs --data data
     python -c "import rtw.figures as f; f.write_data_readme('data')"   # rewrite this file's table
     make figures
 
