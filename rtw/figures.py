@@ -677,7 +677,7 @@ ABLATION_DIR = Path(__file__).parent / "profiles" / "ablations"
 
 def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
     """Final success of every teacher ablation in ``data_dir`` (profiles of ``rtw/profiles/ablations``),
-    beside the base profile's RTW and ER on the same seeds: one row per ablation and reference.
+    beside the base profile's RTW, ER and w = 0.5 on the same seeds: one row per ablation and reference.
 
     Columns: ``variant``, ``profile``, ``change`` (the setting it changes), ``task``, ``method``,
     ``n_seeds``, ``seeds``, ``success_mean``, ``ci_low``, ``ci_high`` (fractions) and
@@ -686,80 +686,60 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
     from rtw.experiments import PROFILES, load_profile
 
     root = Path(data_dir)
-    rows = []
     base_final = results.final_table(root, base) if (root / base).exists() else pd.DataFrame()
+    ref = load_profile(base) if base in PROFILES else None
+
+    def base_runs(task: str, method: str, seeds: Sequence[int]) -> pd.DataFrame:
+        if base_final.empty:
+            return pd.DataFrame(columns=["seed", "success_rate"])
+        g = base_final[(base_final["task"] == task) & (base_final["method"] == method)]
+        return g[g["seed"].isin(seeds)].sort_values("seed")
+
+    def row(variant: str, profile: str, change: str, task: str, method: str, g: pd.DataFrame, diff=None) -> dict:
+        x = g["success_rate"].to_numpy(float)
+        lo, hi = mean_ci(x)
+        d = diff if diff is not None else (float("nan"),) * 3
+        return {
+            "variant": variant,
+            "profile": profile,
+            "change": change,
+            "task": task,
+            "method": method,
+            "n_seeds": len(x),
+            "seeds": " ".join(map(str, g["seed"])),
+            "success_mean": float(x.mean()) if len(x) else float("nan"),
+            "ci_low": lo,
+            "ci_high": hi,
+            "diff_vs_rtw": d[0],
+            "diff_ci_low": d[1],
+            "diff_ci_high": d[2],
+        }
+
+    rows, seeds_of_task = [], {}
     for path in sorted(ABLATION_DIR.glob("*.toml")):
-        if not (root / path.stem).exists():
-            continue
-        prof = load_profile(path)
-        final = results.final_table(root, path.stem)
+        final = results.final_table(root, path.stem) if (root / path.stem).exists() else pd.DataFrame()
         if final.empty:
             continue
-        ref = load_profile(base) if base in PROFILES else None
+        prof = load_profile(path)
         for (task, method), g in final.groupby(["task", "method"]):
-            change = ", ".join(
-                f"{k} = {v}"
-                for k, v in vars(prof.run_config(task, method, 0).teacher).items()
-                if ref is not None and v != getattr(ref.run_config(task, method, 0).teacher, k)
-            )
-            seeds = sorted(g["seed"])
-            x = g.sort_values("seed")["success_rate"].to_numpy()
-            lo, hi = mean_ci(x)
-            b = (
-                base_final[(base_final.get("task") == task) & (base_final.get("method") == method)]
-                if len(base_final)
-                else g[:0]
-            )
-            b = b[b["seed"].isin(seeds)].sort_values("seed")["success_rate"].to_numpy()
-            d = _diff_ci(x, b) if len(b) else (float("nan"),) * 3
-            rows.append(
-                {
-                    "variant": path.stem,
-                    "profile": path.stem,
-                    "change": change,
-                    "task": task,
-                    "method": method,
-                    "n_seeds": len(seeds),
-                    "seeds": " ".join(map(str, seeds)),
-                    "success_mean": float(x.mean()),
-                    "ci_low": lo,
-                    "ci_high": hi,
-                    "diff_vs_rtw": d[0],
-                    "diff_ci_low": d[1],
-                    "diff_ci_high": d[2],
-                }
-            )
+            g = g.sort_values("seed")
+            seeds = g["seed"].tolist()
+            seeds_of_task.setdefault(task, set()).update(seeds)
+            mine = vars(prof.run_config(task, method, 0).teacher)
+            theirs = vars(ref.run_config(task, method, 0).teacher) if ref is not None else mine
+            change = ", ".join(f"{k} = {v}" for k, v in mine.items() if v != theirs[k])
+            b = base_runs(task, method, seeds)["success_rate"].to_numpy(float)
+            diff = _diff_ci(g["success_rate"].to_numpy(float), b) if len(b) else None
+            rows.append(row(path.stem, path.stem, change, task, method, g, diff))
     if not rows:
         return pd.DataFrame()
-    out = pd.DataFrame(rows)
-    refs = []
-    for task in out["task"].unique():
-        seeds = sorted({int(s) for ss in out.loc[out["task"] == task, "seeds"] for s in ss.split()})
-        for method in ("rtw", "er", "half"):
-            g = base_final[(base_final["task"] == task) & (base_final["method"] == method)] if len(base_final) else []
-            if len(g) == 0:
-                continue
-            g = g[g["seed"].isin(seeds)].sort_values("seed")
-            x = g["success_rate"].to_numpy()
-            lo, hi = mean_ci(x)
-            refs.append(
-                {
-                    "variant": f"{base}: {method}",
-                    "profile": base,
-                    "change": "(reference)",
-                    "task": task,
-                    "method": method,
-                    "n_seeds": len(x),
-                    "seeds": " ".join(map(str, g["seed"])),
-                    "success_mean": float(x.mean()) if len(x) else float("nan"),
-                    "ci_low": lo,
-                    "ci_high": hi,
-                    "diff_vs_rtw": float("nan"),
-                    "diff_ci_low": float("nan"),
-                    "diff_ci_high": float("nan"),
-                }
-            )
-    return pd.concat([pd.DataFrame(refs), out], ignore_index=True)
+    refs = [
+        row(f"{base}: {method}", base, "(reference)", task, method, g)
+        for task, seeds in seeds_of_task.items()
+        for method in ("rtw", "er", "half")
+        if len(g := base_runs(task, method, sorted(seeds)))
+    ]
+    return pd.DataFrame(refs + rows)
 
 
 def ablation_display(ab: pd.DataFrame) -> pd.DataFrame:
