@@ -65,10 +65,10 @@ class TeacherConfig:
     gae_lambda: float = 0.95
     """GAE lambda of the teacher."""
     log_std_init: float = -1.0
+    """Initial log std of the teacher's Gaussian action (in the [-1, 1] action space)."""
     initial_weight: float = 0.5
     """Mean weight of the untrained teacher, in [0, 1] (the bias of its action layer, ``a = 2 w - 1``;
     the action layer's weights start near 0). 1.0 starts from the expert weights."""
-    """Initial log std of the teacher's Gaussian action (in the [-1, 1] action space)."""
     net_arch: list[int] = field(default_factory=lambda: [64, 64])
     """Hidden layers of the teacher's policy and value networks."""
     ent_coef: float = 0.0
