@@ -169,13 +169,8 @@ def job_state(job: Job, out: Path, profile: str) -> str:
     folder = job.folder(out, profile)
     if (folder / "eval.json").exists():
         return "done"
-    lock = folder / "lock"
-    if lock.exists():
-        try:
-            os.kill(int(lock.read_text().strip() or "0"), 0)
-            return "running"
-        except (ValueError, ProcessLookupError, PermissionError):
-            pass
+    if _lock_is_held(folder / "lock"):
+        return "running"
     if (folder / "checkpoint.pt").exists() or (folder / "progress.csv").exists():
         return "partial"
     return "missing"
@@ -186,12 +181,15 @@ def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = F
     profile = load_profile(profile_name)
     folder = job.folder(Path(out), profile.name)
     folder.mkdir(parents=True, exist_ok=True)
-    key = {"task": job.task, "method": job.method, "seed": job.seed}
     if (folder / "eval.json").exists():  # finished by another sweep since this one listed its jobs
-        s = json.loads((folder / "eval.json").read_text())["summary"]
-        return {**key, "success_rate": s["success_rate"], "time_s": s.get("time_s"), "wall_s": 0.0}
+        return _job_summary(job, json.loads((folder / "eval.json").read_text()), 0.0)
     if not _take_lock(folder / "lock"):
-        return {**key, "skipped": "another live process is running it"}
+        return {
+            "task": job.task,
+            "method": job.method,
+            "seed": job.seed,
+            "skipped": "another live process is running it",
+        }
     t0 = time.perf_counter()
     try:
         if job.task == PROXY_TASK:
@@ -204,6 +202,11 @@ def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = F
             result = json.loads((run.dir / "eval.json").read_text())
     finally:
         (folder / "lock").unlink(missing_ok=True)
+    return _job_summary(job, result, time.perf_counter() - t0)
+
+
+def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, Any]:
+    """The one-line summary of a finished job from its ``eval.json`` content."""
     s = result["summary"]
     return {
         "task": job.task,
@@ -211,7 +214,7 @@ def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = F
         "seed": job.seed,
         "success_rate": s["success_rate"],
         "time_s": s.get("time_s"),
-        "wall_s": time.perf_counter() - t0,
+        "wall_s": wall_s,
     }
 
 
@@ -259,6 +262,17 @@ def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> d
     return result
 
 
+def _lock_is_held(lock: Path) -> bool:
+    """Whether ``lock`` exists and names a live process (one of another user counts as live)."""
+    try:
+        os.kill(int(lock.read_text().strip() or "0"), 0)
+    except (ValueError, ProcessLookupError, FileNotFoundError):
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def _take_lock(lock: Path) -> bool:
     """Create ``lock`` holding this process id, atomically; a lock left by a dead process is taken over.
     ``False`` if a live process holds it (two sweeps on one ``out`` folder never run a job twice)."""
@@ -266,14 +280,10 @@ def _take_lock(lock: Path) -> bool:
         try:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
         except FileExistsError:
-            try:
-                os.kill(int(lock.read_text().strip() or "0"), 0)
+            if _lock_is_held(lock):
                 return False
-            except (ValueError, ProcessLookupError, FileNotFoundError):
-                lock.unlink(missing_ok=True)  # stale: its process is gone
-                continue
-            except PermissionError:  # a live process of another user
-                return False
+            lock.unlink(missing_ok=True)  # stale: its process is gone
+            continue
         with os.fdopen(fd, "w") as fh:
             fh.write(str(os.getpid()))
         return True
