@@ -4,9 +4,15 @@ The off-road task must need learning: at the default difficulty, steering straig
 1, 2, 3 or 4 m/s should succeed on at most half of the 30 held-out terrains. Also prints how
 often each penalty term fires (share of steps) and the failure modes.
 
-    python benchmarks/offroad_calibration.py [--difficulty 1.0] [--n 30] [--speeds 1 2 3 4]
+    python benchmarks/offroad_calibration.py [--difficulty 1.0] [--n 30] [--speeds 1 2 3 4] [--runs DIR ...]
 
-Last stdout line: JSON ``{"difficulty", "n_terrains", "success": {speed: rate}, "max_success", ...}``.
+``--runs`` names trained run folders (``eval.json`` and ``config.json`` of ``rtw train``); each
+policy's final held-out episodes on the same first ``n`` terrains are set beside the best heuristic
+speed, paired by terrain: success difference with a 95 % bootstrap CI over terrains. "Clearly better"
+means the CI's lower end is above 0.
+
+Last stdout line: JSON ``{"difficulty", "n_terrains", "success": {speed: rate}, "max_success", ...}``
+(and ``"policies"`` with ``--runs``).
 """
 
 from __future__ import annotations
@@ -14,10 +20,12 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
 from rtw.envs.offroad import EVAL_INSTANCES, OffroadConfig, OffroadEnv
+from rtw.results import bootstrap_ci
 
 
 def straight_at_goal(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.ndarray:
@@ -30,6 +38,7 @@ def straight_at_goal(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.nd
 def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
     env = OffroadEnv(cfg, split="eval", instances=list(range(n)))
     metrics, fires, steps = [], {"stall": 0, "tilt": 0}, 0
+    successes = []
     for _ in range(n):
         obs, _ = env.reset()
         while True:
@@ -39,6 +48,7 @@ def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
                 fires[k] += info[f"reward_{k}"] != 0
             if term or trunc:
                 metrics.append(info["metrics"])
+                successes.append(info["metrics"]["success"])
                 break
     env.close()
     mean = {k: float(np.mean([m[k] for m in metrics])) for k in metrics[0]}
@@ -54,7 +64,23 @@ def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
         "stall_fire": fires["stall"] / steps,
         "tilt_fire": fires["tilt"] / steps,
         "steps": steps,
+        "per_terrain": successes,
     }
+
+
+def trained_policy(run_dir: Path, n: int, difficulty: float) -> list[float]:
+    """Success (0/1) of a trained run's final evaluation on eval terrains ``0 .. n - 1``."""
+    cfg = json.loads((run_dir / "config.json").read_text())
+    run_difficulty = cfg.get("env", {}).get("difficulty", OffroadConfig.difficulty)
+    if cfg.get("task") != "offroad":
+        raise SystemExit(f"{run_dir}: not an off-road run (task {cfg.get('task')!r})")
+    if abs(run_difficulty - difficulty) > 1e-9:
+        raise SystemExit(f"{run_dir}: trained and evaluated at difficulty {run_difficulty}, not {difficulty}")
+    episodes = {int(e["instance"]): e["success"] for e in json.loads((run_dir / "eval.json").read_text())["episodes"]}
+    missing = [i for i in range(n) if i not in episodes]
+    if missing:
+        raise SystemExit(f"{run_dir}: its final evaluation lacks terrains {missing[:5]}... (use a smaller --n)")
+    return [float(episodes[i]) for i in range(n)]
 
 
 def main() -> None:
@@ -62,6 +88,7 @@ def main() -> None:
     ap.add_argument("--difficulty", type=float, default=OffroadConfig.difficulty)
     ap.add_argument("--n", type=int, default=EVAL_INSTANCES)
     ap.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0])
+    ap.add_argument("--runs", type=Path, nargs="*", default=[], help="trained off-road run folders")
     args = ap.parse_args()
     cfg = OffroadConfig(difficulty=args.difficulty)
     t0 = time.time()
@@ -83,6 +110,24 @@ def main() -> None:
         "tilt_fire": {str(r["speed"]): round(r["tilt_fire"], 3) for r in rows},
         "stall_fire": {str(r["speed"]): round(r["stall_fire"], 3) for r in rows},
     }
+    best = max(rows, key=lambda r: r["success"])
+    policies = {}
+    for run_dir in args.runs:
+        pol = np.array(trained_policy(run_dir, args.n, args.difficulty))
+        diff = pol - np.array(best["per_terrain"])
+        lo, hi = bootstrap_ci(diff)
+        policies[str(run_dir)] = {
+            "success": float(pol.mean()),
+            "minus_best_heuristic": float(diff.mean()),
+            "ci95": [lo, hi],
+        }
+        verdict = "clearly better" if lo > 0 else ("clearly worse" if hi < 0 else "not clearly different")
+        print(
+            f"{run_dir}: success {pol.mean():.2f}; minus the heuristic at {best['speed']:.0f} m/s "
+            f"{diff.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] (paired by terrain): {verdict}"
+        )
+    if policies:
+        out["policies"] = policies
     print(json.dumps(out))
 
 

@@ -5,7 +5,9 @@ Control steps per second (wall clock, and per CPU-second of the env processes) o
 default terrain, for one env in this process and for two envs in two subprocesses
 (``SubprocVecEnv``); the ratio is the 2-process scaling. It also prints the cost of the pipe round trip
 (1 env in 1 subprocess against 1 env in-process) and the scaling of 2 independent processes with one
-env each (how a sweep uses two cores). Then the roll/pitch noise of the car
+env each (how a sweep uses two cores), and where one env's time goes (steps against resets) with the
+ceiling that lockstep resets put on 2-worker scaling, and SubprocVecEnv's scaling on a stand-in env of
+the same step time without resets (the ceiling IPC puts on it). Then the roll/pitch noise of the car
 driving at 4 m/s on flat terrain (difficulty 0): the 99th percentile of max(|roll|, |pitch|) over
 steps after the first 0.5 s of each episode (acceleration excluded).
 
@@ -17,12 +19,14 @@ Last stdout line: JSON ``{"steps_per_s_1proc", "scaling_2proc", "flat_tilt_deg",
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rtw.envs.offroad import OffroadConfig, make_vec  # noqa: E402
@@ -62,6 +66,74 @@ def throughput(n_envs: int, vec: str, steps: int, cfg: OffroadConfig) -> tuple[f
     cpu = sum(_proc_cpu_s(pid) for pid in pids) - cpu0
     venv.close()
     return n_iter * n_envs / wall, n_iter * n_envs / max(cpu, 1e-9), episodes
+
+
+def step_reset_split(steps: int, cfg: OffroadConfig) -> dict[str, float]:
+    """Where one env's time goes: mean ms per step (physics, observation, reward) and per reset
+    (terrain generation, PyBullet heightfield swap, settling), and resets per step.
+
+    Under SB3's lockstep vector envs a reset in one worker stalls the other, so resets do not run in
+    parallel: with step time ``s``, reset time ``R`` and ``q`` resets per step, 2 workers with free
+    IPC reach at most ``2 (s + q R) / (s + 2 q R)`` (Amdahl, reset share ``q R / (s + q R)`` serial).
+    """
+    from rtw.envs.offroad import OffroadEnv
+
+    env = OffroadEnv(cfg, split="train", seed=0)
+    obs, _ = env.reset()
+    t_step = t_reset = 0.0
+    resets = 0
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        obs, _, term, trunc, _ = env.step(heuristic(obs[None], 3.0, cfg)[0])
+        t1 = time.perf_counter()
+        t_step += t1 - t0
+        if term or trunc:
+            obs, _ = env.reset()
+            t_reset += time.perf_counter() - t1
+            resets += 1
+    env.close()
+    s, r, q = 1e3 * t_step / steps, 1e3 * t_reset / max(resets, 1), resets / steps
+    return {"step_ms": s, "reset_ms": r, "resets_per_step": q, "ceiling": 2 * (s + q * r) / (s + 2 * q * r)}
+
+
+class _BusyEnv(gym.Env):
+    """A stand-in env that busy-waits ``step_ms`` per step and never resets: SubprocVecEnv's
+    scaling on it is the ceiling that IPC alone puts on 2 workers (same observation size)."""
+
+    def __init__(self, step_ms: float, obs_dim: int) -> None:
+        self.step_ms = step_ms
+        self.observation_space = gym.spaces.Box(-1, 1, (obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
+        self._obs = np.zeros(obs_dim, np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        return self._obs, {}
+
+    def step(self, action):
+        end = time.perf_counter() + self.step_ms / 1e3
+        while time.perf_counter() < end:
+            pass
+        return self._obs, 0.0, False, False, {f"reward_{k}": 0.0 for k in ("progress", "speed", "stall", "tilt")}
+
+
+def ipc_ceiling(step_ms: float, obs_dim: int, steps: int) -> float:
+    """Wall scaling of 2 ``_BusyEnv`` in 2 SubprocVecEnv workers against 1 in-process."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    def rate(venv, n: int) -> float:
+        venv.reset()
+        actions = np.zeros((n, 2), np.float32)
+        for _ in range(20):
+            venv.step(actions)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            venv.step(actions)
+        wall = time.perf_counter() - t0
+        venv.close()
+        return n * steps / wall
+
+    fn = functools.partial(_BusyEnv, step_ms, obs_dim)
+    return rate(SubprocVecEnv([fn, fn]), 2) / rate(DummyVecEnv([fn]), 1)
 
 
 def _independent_worker(steps: int, queue) -> None:
@@ -123,6 +195,18 @@ def main() -> None:
     r1s, _, _ = throughput(1, "subproc", args.steps, cfg)
     ipc_ms = 1e3 * (1 / r1s - 1 / r1)
     print(f"1 env in 1 subprocess: {r1s:.0f} control steps/s: {ipc_ms:.2f} ms per step in pipe round trips")
+    sp = step_reset_split(args.steps, cfg)
+    share = sp["resets_per_step"] * sp["reset_ms"] / (sp["step_ms"] + sp["resets_per_step"] * sp["reset_ms"])
+    print(
+        f"1 env: {sp['step_ms']:.2f} ms per step, {sp['reset_ms']:.1f} ms per reset, a reset every "
+        f"{1 / max(sp['resets_per_step'], 1e-9):.0f} steps: resets are {100 * share:.0f} % of its time; "
+        f"lockstep 2-worker ceiling with free IPC {sp['ceiling']:.2f}x"
+    )
+    ipc = ipc_ceiling(sp["step_ms"], cfg.obs_dim, args.steps)
+    print(
+        f"SubprocVecEnv on a stand-in env that busy-waits {sp['step_ms']:.2f} ms per step and never resets: "
+        f"{ipc:.2f}x with 2 workers (the ceiling IPC alone puts on lockstep scaling here)"
+    )
     ri = independent(args.steps)
     print(f"2 independent processes, 1 env each: {ri:.0f} control steps/s total, scaling {ri / r1:.2f}x")
     p99, mx = flat_tilt(10, cfg)
@@ -138,6 +222,11 @@ def main() -> None:
                 "steps_per_cpu_s_1proc": round(c1, 1),
                 "ipc_ms_per_step": round(ipc_ms, 3),
                 "scaling_2proc_independent": round(ri / r1, 3),
+                "step_ms": round(sp["step_ms"], 3),
+                "reset_ms": round(sp["reset_ms"], 2),
+                "reset_share": round(share, 3),
+                "ceiling_2proc_lockstep": round(sp["ceiling"], 3),
+                "scaling_2proc_busy_env": round(ipc, 3),
                 "load_1min": round(os.getloadavg()[0], 2),
             }
         )
