@@ -27,12 +27,12 @@ test: $(STAMP)  ## run the test suite (includes executing every notebook in smok
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)  ## ruff check and format check
-	$(BIN)/ruff check rtw tests benchmarks
-	$(BIN)/ruff format --check rtw tests benchmarks
+	$(BIN)/ruff check rtw tests benchmarks notebooks
+	$(BIN)/ruff format --check rtw tests benchmarks notebooks
 
 format: $(STAMP)  ## ruff format and autofix
-	$(BIN)/ruff format rtw tests benchmarks
-	$(BIN)/ruff check --fix rtw tests benchmarks
+	$(BIN)/ruff format rtw tests benchmarks notebooks
+	$(BIN)/ruff check --fix rtw tests benchmarks notebooks
 
 figures: $(STAMP)  ## regenerate every table and figure in figures/ from data/ (no training)
 	$(BIN)/rtw figures --data data --figures figures

@@ -262,11 +262,22 @@ def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> d
     return result
 
 
+_LOCK_WRITE_GRACE_S = 10.0
+
+
 def _lock_is_held(lock: Path) -> bool:
-    """Whether ``lock`` exists and names a live process (one of another user counts as live)."""
+    """Whether ``lock`` exists and names a live process (one of another user counts as live).
+
+    A lock without a valid process id is held while it is younger than ``_LOCK_WRITE_GRACE_S``:
+    its creator is between creating and writing it; after that it is stale (a crash in between).
+    """
     try:
-        os.kill(int(lock.read_text().strip() or "0"), 0)
-    except (ValueError, ProcessLookupError, FileNotFoundError):
+        text = lock.read_text().strip()
+        pid = int(text) if text.isdigit() else 0
+        if pid <= 0:
+            return time.time() - lock.stat().st_mtime < _LOCK_WRITE_GRACE_S
+        os.kill(pid, 0)
+    except (ProcessLookupError, FileNotFoundError):
         return False
     except PermissionError:
         return True

@@ -65,6 +65,20 @@ def test_a_job_held_by_a_live_process_is_skipped_and_a_stale_lock_taken_over(tmp
     assert run_job("smoke", job, tmp_path)["wall_s"] == 0.0  # done meanwhile: not run again
 
 
+def test_an_empty_lock_is_held_while_young_and_stale_after(tmp_path):
+    import os
+
+    lock = tmp_path / "lock"
+    lock.write_text("")  # its creator has not written its pid yet
+    assert experiments._lock_is_held(lock)
+    assert not experiments._take_lock(lock)
+    old = lock.stat().st_mtime - 2 * experiments._LOCK_WRITE_GRACE_S
+    os.utime(lock, (old, old))  # left empty by a crash
+    assert not experiments._lock_is_held(lock)
+    assert experiments._take_lock(lock) and lock.read_text() == str(os.getpid())
+    assert not experiments._lock_is_held(tmp_path / "absent")
+
+
 def test_bad_profiles_are_named(tmp_path):
     with pytest.raises(ValueError, match="unknown profile 'fast'"):
         load_profile("fast")
