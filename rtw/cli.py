@@ -22,6 +22,11 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--profile", default=DEFAULT_PROFILE, help="smoke, quick, paper or a .toml path")
     t.add_argument("--out", default="runs", help="parent folder of run folders")
     t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    t.add_argument(
+        "--extend",
+        action="store_true",
+        help="train a finished (or partial) run further after raising total_timesteps in its profile",
+    )
 
     s = sub.add_parser("sweep", help="every task x method x seed of a profile, skipping finished runs")
     s.add_argument("--profile", default=DEFAULT_PROFILE)
@@ -64,7 +69,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "train":
         profile = experiments.load_profile(args.profile)
         job = experiments.Job(args.task, args.method, args.seed)
-        summary = experiments.run_job(args.profile, job, args.out, progress_bar=not args.no_progress)
+        summary = experiments.run_job(
+            args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend
+        )
         print(json.dumps(summary))
         return 0
     if args.command == "sweep":

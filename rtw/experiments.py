@@ -176,12 +176,20 @@ def job_state(job: Job, out: Path, profile: str) -> str:
     return "missing"
 
 
-def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = False) -> dict[str, Any]:
-    """Run one job to completion (resuming a partial one); return its one-line summary."""
+def run_job(
+    profile_name: str, job: Job, out: str | Path, progress_bar: bool = False, extend: bool = False
+) -> dict[str, Any]:
+    """Run one job to completion (resuming a partial one); return its one-line summary.
+
+    :param extend: train a finished run further when the profile's ``total_timesteps`` grew
+        (:func:`rtw.training.extend_run`).
+    """
     profile = load_profile(profile_name)
     folder = job.folder(Path(out), profile.name)
     folder.mkdir(parents=True, exist_ok=True)
-    if (folder / "eval.json").exists():  # finished by another sweep since this one listed its jobs
+    if extend and (job.method == "mppi" or job.task == PROXY_TASK):
+        raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
+    if (folder / "eval.json").exists() and not extend:  # finished by another sweep since this one listed its jobs
         return _job_summary(job, json.loads((folder / "eval.json").read_text()), 0.0)
     if not _take_lock(folder / "lock"):
         return {
@@ -198,7 +206,7 @@ def run_job(profile_name: str, job: Job, out: str | Path, progress_bar: bool = F
             result = evaluate_mppi_job(profile, job, folder)
         else:
             cfg = profile.run_config(job.task, job.method, job.seed)
-            run = train(cfg, folder, resume=True, progress_bar=progress_bar)
+            run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
             result = json.loads((run.dir / "eval.json").read_text())
     finally:
         (folder / "lock").unlink(missing_ok=True)

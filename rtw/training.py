@@ -372,6 +372,18 @@ class Run:
     def finished(self) -> bool:
         return (self.dir / "eval.json").exists()
 
+    def check_config(self) -> None:
+        """Raise if the folder already holds a run of a different config."""
+        config_path = self.dir / "config.json"
+        if not config_path.exists():
+            return
+        saved = json.loads(config_path.read_text())
+        if saved != json.loads(json.dumps(self.cfg.to_dict(), default=_json_default)):
+            raise ValueError(
+                f"run folder {self.dir} holds a run with a different config; use another --out folder, "
+                "delete it, or (to train it for more steps) raise total_timesteps and pass --extend"
+            )
+
     def train(self, resume: bool = True, stop_after_iterations: int | None = None) -> PPO:
         """Train to ``total_timesteps`` (continuing from a checkpoint if ``resume``); return the student.
 
@@ -382,12 +394,8 @@ class Run:
         th.set_num_threads(cfg.torch_threads)
         self.dir.mkdir(parents=True, exist_ok=True)
         config_path = self.dir / "config.json"
-        if config_path.exists() and resume:
-            saved = json.loads(config_path.read_text())
-            if saved != json.loads(json.dumps(cfg.to_dict(), default=_json_default)):
-                raise ValueError(
-                    f"run folder {self.dir} holds a run with a different config; use another --out folder or delete it"
-                )
+        if resume:
+            self.check_config()
         write_json(config_path, cfg.to_dict())
         env, weighting, raw = make_student_env(cfg)
         spec = weighting.spec
@@ -548,12 +556,60 @@ def _set_rng_state(state: dict[str, Any]) -> None:
     random.setstate(state["python"])
 
 
-def train(cfg: RunConfig, run_dir: str | Path, resume: bool = True, progress_bar: bool = False) -> Run:
-    """Train one run into ``run_dir`` and write its final evaluation ``eval.json``."""
+def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
+    """Prepare the run in ``run_dir`` to continue to ``cfg.total_timesteps`` (more than it was trained for).
+
+    Allowed when ``cfg`` differs from the saved config in ``total_timesteps`` only, upwards, and the
+    method does not depend on the length of training (every method but ``schedule``; the learning
+    rates are constant). The run's final evaluation is kept as ``eval_<timesteps>.json`` and the
+    extension is recorded in ``provenance.json``. Returns whether the run was extended (``False``
+    when the configs are equal: nothing to do).
+    """
+    run_dir = Path(run_dir)
+    config_path = run_dir / "config.json"
+    if not config_path.exists():
+        raise FileNotFoundError(f"{run_dir} holds no run to extend (no config.json)")
+    saved = json.loads(config_path.read_text())
+    new = json.loads(json.dumps(cfg.to_dict(), default=_json_default))
+    if saved == new:
+        return False
+    differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
+    if differing != ["total_timesteps"]:
+        raise ValueError(f"cannot extend {run_dir}: its config differs in {differing}, not only in total_timesteps")
+    if new["total_timesteps"] < saved["total_timesteps"]:
+        raise ValueError(
+            f"cannot extend {run_dir} from {saved['total_timesteps']} to fewer steps ({new['total_timesteps']})"
+        )
+    if cfg.method == "schedule":
+        raise ValueError(f"cannot extend {run_dir}: the schedule's ramp depends on total_timesteps")
+    final = run_dir / "eval.json"
+    if final.exists():
+        timesteps = json.loads(final.read_text()).get("timesteps", saved["total_timesteps"])
+        final.replace(run_dir / f"eval_{timesteps}.json")
+    prov_path = run_dir / "provenance.json"
+    prov = json.loads(prov_path.read_text()) if prov_path.exists() else {}
+    prov.setdefault("extensions", []).append(
+        {"from_total_timesteps": saved["total_timesteps"], "to_total_timesteps": new["total_timesteps"]}
+    )
+    write_json(prov_path, prov)
+    write_json(config_path, cfg.to_dict())
+    return True
+
+
+def train(
+    cfg: RunConfig, run_dir: str | Path, resume: bool = True, progress_bar: bool = False, extend: bool = False
+) -> Run:
+    """Train one run into ``run_dir`` and write its final evaluation ``eval.json``.
+
+    :param extend: continue a run trained for fewer steps to ``cfg.total_timesteps`` (:func:`extend_run`).
+    """
     from rtw.evaluate import final_evaluation
 
+    if extend and (Path(run_dir) / "config.json").exists():
+        extend_run(cfg, run_dir)
     run = Run(cfg, run_dir, progress_bar=progress_bar)
     if run.finished:
+        run.check_config()
         return run
     model = run.train(resume=resume)
     result = final_evaluation(cfg, model, run.env)

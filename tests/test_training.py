@@ -82,6 +82,33 @@ def test_changed_config_in_same_folder_is_refused(tmp_path):
         Run(tiny_cfg(seed=3), tmp_path / "r").train()
 
 
+def test_extending_a_finished_run_equals_training_longer(tmp_path):
+    longer = train(tiny_cfg(total_timesteps=16 * 256), tmp_path / "longer")
+    short = train(tiny_cfg(total_timesteps=10 * 256), tmp_path / "ext")
+    with pytest.raises(ValueError, match="--extend"):
+        train(tiny_cfg(total_timesteps=16 * 256), tmp_path / "ext")
+    extended = train(tiny_cfg(total_timesteps=16 * 256), tmp_path / "ext", extend=True)
+    pl, pe = progress(longer.dir), progress(extended.dir)
+    training_columns = [c for c in pl.columns if not c.startswith("eval_")]  # the short run's last eval is extra
+    pd.testing.assert_frame_equal(pl[training_columns], pe[training_columns])
+    assert (
+        json.loads((longer.dir / "eval.json").read_text())["summary"]
+        == json.loads((extended.dir / "eval.json").read_text())["summary"]
+    )
+    kept = json.loads((short.dir / "eval_2560.json").read_text())
+    assert kept["timesteps"] == 10 * 256
+    assert json.loads((extended.dir / "provenance.json").read_text())["extensions"] == [
+        {"from_total_timesteps": 2560, "to_total_timesteps": 4096}
+    ]
+    with pytest.raises(ValueError, match="differs in \\['seed', 'total_timesteps'\\]"):
+        train(tiny_cfg(seed=4, total_timesteps=20 * 256), tmp_path / "ext", extend=True)
+    with pytest.raises(ValueError, match="fewer steps"):
+        train(tiny_cfg(total_timesteps=8 * 256), tmp_path / "ext", extend=True)
+    train(tiny_cfg("schedule", total_timesteps=4 * 256), tmp_path / "sched")
+    with pytest.raises(ValueError, match="schedule"):
+        train(tiny_cfg("schedule", total_timesteps=8 * 256), tmp_path / "sched", extend=True)
+
+
 def test_corrupt_checkpoint_is_named(tmp_path):
     bad = tmp_path / "checkpoint.pt"
     bad.write_bytes(b"not a checkpoint")
