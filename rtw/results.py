@@ -173,7 +173,8 @@ def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Pa
             continue  # unfinished runs stay in runs/ until they finish
         dest = Path(data) / profile / folder.relative_to(src_root)
         dest.mkdir(parents=True, exist_ok=True)
-        for name in RUN_FILES:
+        extended = sorted(p.name for p in folder.glob("eval_*.json"))  # final evaluations before --extend
+        for name in (*RUN_FILES, *extended):
             if (folder / name).exists():
                 shutil.copy2(folder / name, dest / name)
                 written.append(dest / name)
