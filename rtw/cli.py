@@ -111,7 +111,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from rtw.figures import write_data_readme
         from rtw.results import collect
 
-        written = collect(args.out, args.profile, args.data)
+        name = experiments.load_profile(args.profile).name  # a profile file's results folder is its stem
+        written = collect(args.out, name, args.data)
         write_data_readme(args.data)
         print(f"collected {len(written)} files into {args.data}/")
         return 0

@@ -175,3 +175,22 @@ def test_ray_backend_runs_the_same_jobs(tmp_path):
         ray.shutdown()
     assert all("error" not in r for r in results), results
     assert all(job_state(j, tmp_path, "smoke") == "done" for j in jobs)
+
+
+def test_collect_accepts_a_profile_file(tmp_path):
+    from rtw.cli import main
+
+    profile = tmp_path / "probe.toml"
+    profile.write_text('extends = "smoke"\n[sweep]\ntasks = ["tiny"]\nmethods = ["er"]\nseeds = [0]\n')
+    experiments.run_job(str(profile), Job("tiny", "er", 0), tmp_path / "runs")
+    run = tmp_path / "runs" / "probe" / "tiny" / "er" / "seed0"
+    (run / "eval_100.json").write_text((run / "eval.json").read_text())  # as --extend leaves it
+    data = tmp_path / "data"
+    assert main(["collect", "--profile", str(profile), "--out", str(tmp_path / "runs"), "--data", str(data)]) == 0
+    assert sorted(p.name for p in (data / "probe" / "tiny" / "er" / "seed0").iterdir()) == [
+        "config.json",
+        "eval.json",
+        "eval_100.json",
+        "progress.csv",
+        "provenance.json",
+    ]
