@@ -24,25 +24,20 @@ from pathlib import Path
 
 import numpy as np
 
+from rtw.controllers import StraightAtGoalController
 from rtw.envs.offroad import EVAL_INSTANCES, OffroadConfig, OffroadEnv
 from rtw.results import bootstrap_ci
 
 
-def straight_at_goal(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.ndarray:
-    """Steer at the goal (from the observation's goal entry), hold ``speed`` m/s."""
-    k = cfg.patch_shape[0] * cfg.patch_shape[1]
-    angle = np.arctan2(obs[k + 1], obs[k])
-    return np.array([np.clip(angle / cfg.max_steer, -1, 1), 2 * speed / cfg.v_max - 1])
-
-
 def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
     env = OffroadEnv(cfg, split="eval", instances=list(range(n)))
+    controller = StraightAtGoalController(speed, cfg)
     metrics, fires, steps = [], {"stall": 0, "tilt": 0}, 0
     successes = []
     for _ in range(n):
         obs, _ = env.reset()
         while True:
-            obs, _, term, trunc, info = env.step(straight_at_goal(obs, speed, cfg))
+            obs, _, term, trunc, info = env.step(controller.act(obs)[0])
             steps += 1
             for k in fires:
                 fires[k] += info[f"reward_{k}"] != 0

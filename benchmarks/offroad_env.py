@@ -29,17 +29,13 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
+from rtw.controllers import StraightAtGoalController  # noqa: E402
 from rtw.envs.offroad import OffroadConfig, make_vec  # noqa: E402
 
 
 def heuristic(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.ndarray:
     """Straight-at-goal actions for a batch of observations."""
-    k = cfg.patch_shape[0] * cfg.patch_shape[1]
-    angle = np.arctan2(obs[:, k + 1], obs[:, k])
-    a = np.empty((obs.shape[0], 2), dtype=np.float32)
-    a[:, 0] = np.clip(angle / cfg.max_steer, -1, 1)
-    a[:, 1] = 2 * speed / cfg.v_max - 1
-    return a
+    return StraightAtGoalController(speed, cfg).act(obs)
 
 
 def _proc_cpu_s(pid: int) -> float:

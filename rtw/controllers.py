@@ -60,3 +60,40 @@ class PolicyController:
             obs = self.obs_normalizer(obs)
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float32)
+
+
+class StraightAtGoalController:
+    """The off-road task's no-learning baseline: steer at the goal, hold a fixed speed.
+
+    Steering is proportional to the goal's bearing in the vehicle frame (read from the observation),
+    saturating at the steering limit; the speed command is constant.
+
+    :param speed_mps: the speed command (m/s), within ``[0, config.v_max]``.
+    :param config: the off-road task's :class:`rtw.envs.offroad.OffroadConfig` (observation layout and
+        limits); its default when ``None``.
+    """
+
+    needs_planner_view = False
+
+    def __init__(self, speed_mps: float, config: Any = None) -> None:
+        from rtw.envs.offroad import OffroadConfig
+
+        self.cfg = config if config is not None else OffroadConfig()
+        if not 0.0 <= speed_mps <= self.cfg.v_max:
+            raise ValueError(f"speed_mps must be in [0, {self.cfg.v_max}], got {speed_mps}")
+        self.speed_mps = float(speed_mps)
+
+    def reset(self, n_envs: int) -> None:
+        pass
+
+    def episode_start(self, env_index: int) -> None:
+        pass
+
+    def act(self, obs: np.ndarray, views: Sequence[Any] | None = None) -> np.ndarray:
+        obs = np.atleast_2d(obs)
+        k = self.cfg.patch_shape[0] * self.cfg.patch_shape[1]  # the goal (x, y) follows the elevation patch
+        bearing = np.arctan2(obs[:, k + 1], obs[:, k])
+        actions = np.empty((obs.shape[0], 2), dtype=np.float32)
+        actions[:, 0] = np.clip(bearing / self.cfg.max_steer, -1.0, 1.0)
+        actions[:, 1] = 2.0 * self.speed_mps / self.cfg.v_max - 1.0
+        return actions

@@ -29,11 +29,18 @@ PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
+CONTROLLER_METHODS = ("mppi", "heuristic")
+"""Methods evaluated without training: MPPI (privileged) and, off-road, the straight-at-goal heuristic."""
+HEURISTIC_SPEED_MPS = 3.0
+"""Speed of the off-road straight-at-goal baseline: the best of 1, 2, 3 and 4 m/s on the held-out
+terrains at difficulty 0.7 and 1.0 (``benchmarks/offroad_calibration.py``). Chosen on the evaluation
+terrains, so the baseline is slightly optimistic."""
 
 
 @dataclass(frozen=True)
 class Job:
-    """One training run (or one planner evaluation when ``method == "mppi"``) of a sweep."""
+    """One training run (or one evaluation of a controller that does not learn, when ``method`` is one
+    of ``CONTROLLER_METHODS``) of a sweep."""
 
     task: str
     method: str
@@ -56,13 +63,14 @@ class Profile:
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
             raise ValueError(f"profile {name!r} has no [sweep] table")
-        unknown = set(sweep) - {"tasks", "methods", "seeds", "mppi", "proxy", "description"}
+        unknown = set(sweep) - {"tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description"}
         if unknown:
             raise ValueError(f"profile {name!r}: unknown [sweep] keys {sorted(unknown)}")
         self.tasks: list[str] = list(sweep.get("tasks", []))
         self.methods: list[str] = list(sweep.get("methods", []))
         self.seeds: list[int] = [int(s) for s in sweep.get("seeds", [])]
         self.mppi: bool = bool(sweep.get("mppi", False))
+        self.heuristic: bool = bool(sweep.get("heuristic", False))
         self.proxy: bool = bool(sweep.get("proxy", False))
         self.proxy_config()  # validate
         bad = [m for m in self.methods if m not in METHODS]
@@ -111,6 +119,8 @@ class Profile:
         out = [Job(t, m, s) for group in groups for s in self.seeds for t in self.tasks for m in group]
         if self.mppi:
             out += [Job(t, "mppi", 0) for t in self.tasks if t != "tiny"]
+        if self.heuristic and "offroad" in self.tasks:
+            out.append(Job("offroad", "heuristic", 0))
         if self.proxy and "offroad" in self.tasks:
             out += [Job(PROXY_TASK, m, s) for s in self.seeds for m in PROXY_METHODS if m in self.methods]
         return out
@@ -187,7 +197,7 @@ def run_job(
     profile = load_profile(profile_name)
     folder = job.folder(Path(out), profile.name)
     folder.mkdir(parents=True, exist_ok=True)
-    if extend and (job.method == "mppi" or job.task == PROXY_TASK):
+    if extend and (job.method in CONTROLLER_METHODS or job.task == PROXY_TASK):
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
     if (folder / "eval.json").exists() and not extend:  # finished by another sweep since this one listed its jobs
         return _job_summary(job, json.loads((folder / "eval.json").read_text()), 0.0)
@@ -202,8 +212,8 @@ def run_job(
     try:
         if job.task == PROXY_TASK:
             result = evaluate_proxy_job(profile, job, Path(out), folder)
-        elif job.method == "mppi":
-            result = evaluate_mppi_job(profile, job, folder)
+        elif job.method in CONTROLLER_METHODS:
+            result = evaluate_controller_job(profile, job, folder)
         else:
             cfg = profile.run_config(job.task, job.method, job.seed)
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
@@ -226,23 +236,35 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
     }
 
 
-def evaluate_mppi_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any]:
-    """Evaluate the MPPI planner on the task's full held-out set (written as ``eval.json``)."""
+def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any]:
+    """Evaluate a controller that does not learn (``job.method`` in ``CONTROLLER_METHODS``) on the
+    task's full held-out set of the profile (written as ``eval.json``)."""
+    from rtw.controllers import StraightAtGoalController
+    from rtw.envs.offroad import OffroadConfig
     from rtw.evaluate import evaluate_controller, summarize
     from rtw.mppi import make_controller
 
     cfg = profile.run_config(job.task, "er", job.seed)
-    controller = make_controller(job.task, seed=job.seed)
+    if job.method == "mppi":
+        controller = make_controller(job.task, seed=job.seed)
+        note = {
+            "privileged": "the whole map/terrain, exact pose, goal (nav: geodesic cost-to-go from the distance field)"
+        }
+    elif job.method == "heuristic" and job.task == "offroad":
+        controller = StraightAtGoalController(HEURISTIC_SPEED_MPS, OffroadConfig.from_overrides(**cfg.env))
+        note = {"controller": f"steer at the goal, {HEURISTIC_SPEED_MPS} m/s (no learning)"}
+    else:
+        raise ValueError(f"no {job.method!r} controller for task {job.task!r}")
     # dummy (in-process) envs: planner views carry whole maps/terrains
     episodes = evaluate_controller(job.task, controller, range(cfg.eval.final_instances), cfg.env, max_envs=4)
     result = {
         "task": job.task,
-        "method": "mppi",
+        "method": job.method,
         "seed": job.seed,
         "timesteps": 0,
         "summary": summarize(job.task, episodes),
         "episodes": episodes,
-        "privileged": "the whole map/terrain, exact pose, goal (nav: geodesic cost-to-go from the distance field)",
+        **note,
     }
     write_json(folder / "eval.json", result)
     return result

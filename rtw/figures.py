@@ -170,7 +170,7 @@ PAPER_FIG4 = {
 }
 """The off-road weight pattern of the paper's Fig. 4 (section IV-A, "Auxiliary Weights Evolution")."""
 
-METHOD_ORDER = ("er", "rr", "mppi", "rtw", "schedule", "half")
+METHOD_ORDER = ("er", "rr", "mppi", "rtw", "schedule", "half", "heuristic")
 METHOD_LABELS = {
     "er": "ER",
     "rr": "RR",
@@ -178,6 +178,7 @@ METHOD_LABELS = {
     "rtw": "RTW",
     "schedule": "Schedule",
     "half": "Half (w=0.5)",
+    "heuristic": "Straight at goal, 3 m/s (no learning)",
 }
 METHOD_COLORS = {
     "er": "tab:blue",
@@ -186,6 +187,7 @@ METHOD_COLORS = {
     "rtw": "tab:red",
     "schedule": "tab:green",
     "half": "tab:purple",
+    "heuristic": "tab:brown",
 }
 PAPER_TASKS = ("nav", "offroad")
 TASK_LABELS = {"nav": "Confined-space navigation", "offroad": "Off-road mobility", "tiny": "Tiny corridor (demo)"}
@@ -879,10 +881,11 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame) -> Figure:
         for method in rs.methods(task):
             color = METHOD_COLORS.get(method, None)
             name = METHOD_LABELS.get(method, method)
-            if method == "mppi":
-                s = fin.loc[fin["method"] == "mppi", "success_rate"].to_numpy(float)
+            if method in ("mppi", "heuristic"):  # no training: a level, not a curve
+                s = fin.loc[fin["method"] == method, "success_rate"].to_numpy(float)
                 if s.size:
-                    ax.axhline(100 * s.mean(), color=color, ls="--", lw=1.2, label=f"{name} (planner)")
+                    label = f"{name} (planner)" if method == "mppi" else name
+                    ax.axhline(100 * s.mean(), color=color, ls="--" if method == "mppi" else ":", lw=1.2, label=label)
                 continue
             if not has_curve:
                 continue

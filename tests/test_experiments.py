@@ -194,3 +194,19 @@ def test_collect_accepts_a_profile_file(tmp_path):
         "progress.csv",
         "provenance.json",
     ]
+
+
+def test_the_straight_at_goal_baseline_is_a_sweep_job(tmp_path):
+    from rtw.experiments import run_job
+
+    profile = tmp_path / "floor.toml"
+    profile.write_text('extends = "smoke"\n[sweep]\ntasks = ["offroad"]\nmethods = []\nseeds = [0]\nheuristic = true\n')
+    jobs = load_profile(profile).jobs()
+    assert jobs == [Job("offroad", "heuristic", 0)]
+    summary = run_job(str(profile), jobs[0], tmp_path / "runs")
+    result = json.loads((jobs[0].folder(tmp_path / "runs", "floor") / "eval.json").read_text())
+    assert result["method"] == "heuristic" and result["timesteps"] == 0
+    assert [e["instance"] for e in result["episodes"]] == [0.0, 1.0]  # the profile's 2 held-out terrains
+    assert summary["success_rate"] == result["summary"]["success_rate"]
+    with pytest.raises(ValueError, match="only training runs"):
+        run_job(str(profile), jobs[0], tmp_path / "runs", extend=True)

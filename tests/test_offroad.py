@@ -162,3 +162,19 @@ def test_make_vec_contract_planner_view_and_render():
     img = venv.env_method("render_rgb", indices=[0])[0]
     assert img.shape == (256, 256, 3) and img.dtype == np.uint8 and img.std() > 5
     venv.close()
+
+
+def test_straight_at_goal_controller_steers_at_the_goal():
+    from rtw.controllers import StraightAtGoalController
+    from rtw.envs.offroad import OffroadConfig
+
+    cfg = OffroadConfig()
+    k = cfg.patch_shape[0] * cfg.patch_shape[1]
+    obs = np.zeros((3, cfg.obs_dim), np.float32)
+    obs[:, k : k + 2] = [[1.0, 0.0], [1.0, 0.1], [0.0, -1.0]]  # ahead, slightly left, hard right
+    a = StraightAtGoalController(3.0, cfg).act(obs)
+    assert a.shape == (3, 2)
+    np.testing.assert_allclose(a[:, 0], [0.0, np.arctan2(0.1, 1.0) / cfg.max_steer, -1.0], rtol=1e-6)
+    np.testing.assert_allclose(a[:, 1], 2 * 3.0 / cfg.v_max - 1)
+    with pytest.raises(ValueError, match="speed_mps"):
+        StraightAtGoalController(9.0, cfg)
