@@ -33,7 +33,6 @@ def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
     env = OffroadEnv(cfg, split="eval", instances=list(range(n)))
     controller = StraightAtGoalController(speed, cfg)
     metrics, fires, steps = [], {"stall": 0, "tilt": 0}, 0
-    successes = []
     for _ in range(n):
         obs, _ = env.reset()
         while True:
@@ -43,7 +42,6 @@ def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
                 fires[k] += info[f"reward_{k}"] != 0
             if term or trunc:
                 metrics.append(info["metrics"])
-                successes.append(info["metrics"]["success"])
                 break
     env.close()
     mean = {k: float(np.mean([m[k] for m in metrics])) for k in metrics[0]}
@@ -59,7 +57,7 @@ def run(speed: float, n: int, cfg: OffroadConfig) -> dict:
         "stall_fire": fires["stall"] / steps,
         "tilt_fire": fires["tilt"] / steps,
         "steps": steps,
-        "per_terrain": successes,
+        "per_terrain": [m["success"] for m in metrics],
     }
 
 

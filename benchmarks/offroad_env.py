@@ -33,11 +33,6 @@ from rtw.controllers import StraightAtGoalController  # noqa: E402
 from rtw.envs.offroad import OffroadConfig, make_vec  # noqa: E402
 
 
-def heuristic(obs: np.ndarray, speed: float, cfg: OffroadConfig) -> np.ndarray:
-    """Straight-at-goal actions for a batch of observations."""
-    return StraightAtGoalController(speed, cfg).act(obs)
-
-
 def _proc_cpu_s(pid: int) -> float:
     """User + system CPU seconds of process ``pid`` (Linux /proc)."""
     with open(f"/proc/{pid}/stat") as fh:
@@ -49,14 +44,15 @@ def throughput(n_envs: int, vec: str, steps: int, cfg: OffroadConfig) -> tuple[f
     """Control steps per wall-clock second and per CPU second of the env processes, and episodes done."""
     venv = make_vec(n_envs, seed=0, split="train", vec=vec)
     pids = [proc.pid for proc in venv.processes] if vec == "subproc" else [os.getpid()]
+    drive = StraightAtGoalController(3.0, cfg)
     obs = venv.reset()
     for _ in range(20):  # warm-up
-        obs, _, _, _ = venv.step(heuristic(obs, 3.0, cfg))
+        obs, _, _, _ = venv.step(drive.act(obs))
     cpu0 = sum(_proc_cpu_s(pid) for pid in pids)
     t0, episodes = time.perf_counter(), 0
     n_iter = steps // n_envs
     for _ in range(n_iter):
-        obs, _, dones, _ = venv.step(heuristic(obs, 3.0, cfg))
+        obs, _, dones, _ = venv.step(drive.act(obs))
         episodes += int(dones.sum())
     wall = time.perf_counter() - t0
     cpu = sum(_proc_cpu_s(pid) for pid in pids) - cpu0
@@ -75,12 +71,13 @@ def step_reset_split(steps: int, cfg: OffroadConfig) -> dict[str, float]:
     from rtw.envs.offroad import OffroadEnv
 
     env = OffroadEnv(cfg, split="train", seed=0)
+    drive = StraightAtGoalController(3.0, cfg)
     obs, _ = env.reset()
     t_step = t_reset = 0.0
     resets = 0
     for _ in range(steps):
         t0 = time.perf_counter()
-        obs, _, term, trunc, _ = env.step(heuristic(obs[None], 3.0, cfg)[0])
+        obs, _, term, trunc, _ = env.step(drive.act(obs)[0])
         t1 = time.perf_counter()
         t_step += t1 - t0
         if term or trunc:
@@ -156,11 +153,12 @@ def independent(steps: int) -> float:
 def flat_tilt(episodes: int, cfg: OffroadConfig) -> tuple[float, float]:
     """p99 and max of max(|roll|, |pitch|) (degrees) at 4 m/s on flat terrain, after 0.5 s."""
     venv = make_vec(1, seed=0, split="eval", instances=list(range(episodes)), difficulty=0.0)
+    drive = StraightAtGoalController(4.0, cfg)
     obs = venv.reset()
     tilts, done_eps, t = [], 0, 0
     k = cfg.patch_shape[0] * cfg.patch_shape[1]
     while done_eps < episodes:
-        obs, _, dones, _ = venv.step(heuristic(obs, 4.0, cfg))
+        obs, _, dones, _ = venv.step(drive.act(obs))
         t += 1
         if dones[0]:
             done_eps, t = done_eps + 1, 0

@@ -257,6 +257,11 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def config_as_saved(cfg: RunConfig) -> dict[str, Any]:
+    """``cfg`` as ``config.json`` holds it (JSON types), for comparing with a saved run."""
+    return json.loads(json.dumps(cfg.to_dict(), default=_json_default))
+
+
 def portable_argv(argv: list[str]) -> list[str]:
     """The command line without this machine's absolute paths (``/home/me/x/runs`` -> ``<path>/runs``)."""
     return [f"<path>/{Path(a).name}" if os.path.isabs(a) else a for a in argv]
@@ -378,7 +383,7 @@ class Run:
         if not config_path.exists():
             return
         saved = json.loads(config_path.read_text())
-        if saved != json.loads(json.dumps(self.cfg.to_dict(), default=_json_default)):
+        if saved != config_as_saved(self.cfg):
             raise ValueError(
                 f"run folder {self.dir} holds a run with a different config; use another --out folder, "
                 "delete it, or (to train it for more steps) raise total_timesteps and pass --extend"
@@ -570,7 +575,7 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
     if not config_path.exists():
         raise FileNotFoundError(f"{run_dir} holds no run to extend (no config.json)")
     saved = json.loads(config_path.read_text())
-    new = json.loads(json.dumps(cfg.to_dict(), default=_json_default))
+    new = config_as_saved(cfg)
     if saved == new:
         return False
     differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
