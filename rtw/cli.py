@@ -17,7 +17,7 @@ def _parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("train", help="train one run (resumes a partial run in the same folder)")
     t.add_argument("--task", required=True, help="nav, offroad or tiny")
-    t.add_argument("--method", required=True, help="er, rr, rtw, schedule or half")
+    t.add_argument("--method", required=True, help="er, rr, rtw, schedule, half or primary_only")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--profile", default=DEFAULT_PROFILE, help="smoke, quick, paper or a .toml path")
     t.add_argument("--out", default="runs", help="parent folder of run folders")

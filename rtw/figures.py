@@ -170,7 +170,7 @@ PAPER_FIG4 = {
 }
 """The off-road weight pattern of the paper's Fig. 4 (section IV-A, "Auxiliary Weights Evolution")."""
 
-METHOD_ORDER = ("er", "rr", "mppi", "rtw", "schedule", "half", "heuristic")
+METHOD_ORDER = ("er", "rr", "mppi", "rtw", "schedule", "half", "primary_only", "heuristic")
 METHOD_LABELS = {
     "er": "ER",
     "rr": "RR",
@@ -178,6 +178,7 @@ METHOD_LABELS = {
     "rtw": "RTW",
     "schedule": "Schedule",
     "half": "Half (w=0.5)",
+    "primary_only": "Primary only (w=0)",
     "heuristic": "Straight at goal, 3 m/s (no learning)",
 }
 METHOD_COLORS = {
@@ -187,6 +188,7 @@ METHOD_COLORS = {
     "rtw": "tab:red",
     "schedule": "tab:green",
     "half": "tab:purple",
+    "primary_only": "tab:olive",
     "heuristic": "tab:brown",
 }
 PAPER_TASKS = ("nav", "offroad")

@@ -41,10 +41,11 @@ from rtw.shaping import RewardWeighting
 from rtw.teacher import Teacher, TeacherConfig
 from rtw.weights import Fixed, Random, Schedule, WeightSource
 
-METHODS = ("er", "rr", "rtw", "schedule", "half")
+METHODS = ("er", "rr", "rtw", "schedule", "half", "primary_only")
 """ER: expert weights; RR: uniform random each iteration; RTW: the teacher; schedule: linear
 annealing from ``schedule_start`` to ``schedule_end``; half: all weights fixed at 0.5 (a control
-separating "adaptive weights" from "auxiliary terms at half scale")."""
+separating "adaptive weights" from "auxiliary terms at half scale"); primary_only: all auxiliary
+weights 0 (the sparse primary reward alone, a control for whether shaping helps at all)."""
 
 
 @dataclass
@@ -179,6 +180,8 @@ def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
         return Fixed(spec.expert_weights)
     if cfg.method == "half":
         return Fixed(np.full(k, 0.5))
+    if cfg.method == "primary_only":
+        return Fixed(np.zeros(k))
     if cfg.method == "rr":
         return Random(k, seed=cfg.seed)
     if cfg.method == "schedule":

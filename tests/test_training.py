@@ -162,3 +162,10 @@ def test_teacher_learns_known_best_weights_on_tiny_task(tmp_path):
     w_prog, w_lure = last["teacher_mean_w0"].mean(), last["teacher_mean_w1"].mean()
     assert w_lure < w_prog - 0.2, (w_prog, w_lure)
     assert w_lure < 0.4
+
+
+@pytest.mark.parametrize(("method", "expected"), [("er", 1.0), ("half", 0.5), ("primary_only", 0.0)])
+def test_fixed_methods_hold_their_weights(tmp_path, method, expected):
+    run = train(tiny_cfg(method, total_timesteps=4 * 256), tmp_path / method)
+    weights = pd.read_csv(run.dir / "progress.csv").filter(regex="^w_")
+    assert weights.shape[1] == 2 and np.allclose(weights.to_numpy(), expected)
