@@ -13,7 +13,10 @@ steps after the first 0.5 s of each episode (acceleration excluded).
 
     python benchmarks/offroad_env.py [--steps 3000]
 
-Last stdout line: JSON ``{"steps_per_s_1proc", "scaling_2proc", "flat_tilt_deg", "physics_hz", ...}``.
+Last stdout line: JSON ``{"steps_per_s_with_resets", "scaling_2proc", "flat_tilt_deg", "physics_hz", ...}``;
+``steps_per_s_with_resets`` (= ``steps_per_s_1proc``) is one env in this process on the default
+task, resets included; ``..._fresh_terrains`` the same without terrain replays and ``..._v1_task``
+the first task's env (hills_v1, 11 x 11 patch), measured in the same run.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import functools
 import json
 import os
 import time
+from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -40,9 +44,21 @@ def _proc_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def throughput(n_envs: int, vec: str, steps: int, cfg: OffroadConfig) -> tuple[float, float, int]:
+V1_TASK = dict(
+    terrain="hills_v1",
+    difficulty=0.7,
+    max_time_s=30.0,
+    patch_forward_m=(-1.0, 3.0),
+    patch_lateral_m=(-2.0, 2.0),
+    patch_shape=(11, 11),
+    terrain_repeats=1,
+)
+"""The first off-road task (rtw/profiles/offroad_v1.toml), the baseline of the same run."""
+
+
+def throughput(n_envs: int, vec: str, steps: int, cfg: OffroadConfig, **overrides: Any) -> tuple[float, float, int]:
     """Control steps per wall-clock second and per CPU second of the env processes, and episodes done."""
-    venv = make_vec(n_envs, seed=0, split="train", vec=vec)
+    venv = make_vec(n_envs, seed=0, split="train", vec=vec, **overrides)
     pids = [proc.pid for proc in venv.processes] if vec == "subproc" else [os.getpid()]
     drive = StraightAtGoalController(3.0, cfg)
     obs = venv.reset()
@@ -181,6 +197,11 @@ def main() -> None:
     )
     r1, c1, e1 = throughput(1, "dummy", args.steps, cfg)
     print(f"1 env, 1 process: {r1:.0f} control steps/s wall, {c1:.0f} per CPU-second ({e1} episodes)")
+    r_fresh, _, e_fresh = throughput(1, "dummy", args.steps, cfg, terrain_repeats=1)
+    print(f"  the same, a fresh terrain every episode (terrain_repeats=1): {r_fresh:.0f} steps/s ({e_fresh} episodes)")
+    v1 = OffroadConfig.from_overrides(**V1_TASK)
+    r_v1, _, e_v1 = throughput(1, "dummy", args.steps, v1, **V1_TASK)
+    print(f"  the first task (hills_v1, offroad_v1.toml), same code: {r_v1:.0f} steps/s ({e_v1} episodes)")
     r2, c2, e2 = throughput(2, "subproc", 2 * args.steps, cfg)
     print(
         f"2 envs, 2 subprocesses: {r2:.0f} control steps/s wall total, {c2:.0f} per CPU-second of the workers "
@@ -209,6 +230,9 @@ def main() -> None:
     print(
         json.dumps(
             {
+                "steps_per_s_with_resets": round(r1, 1),
+                "steps_per_s_with_resets_fresh_terrains": round(r_fresh, 1),
+                "steps_per_s_with_resets_v1_task": round(r_v1, 1),
                 "steps_per_s_1proc": round(r1, 1),
                 "scaling_2proc": round(r2 / r1, 3),
                 "flat_tilt_deg": round(p99, 3),

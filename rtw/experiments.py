@@ -31,7 +31,9 @@ PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
 CONTROLLER_METHODS = ("mppi", "heuristic")
 """Methods evaluated without training: MPPI (privileged) and, off-road, the straight-at-goal heuristic."""
-HEURISTIC_SPEED_MPS = 3.0
+HEURISTIC_SPEEDS_MPS = (1.0, 2.0, 3.0, 4.0)
+"""Speeds (m/s) of the straight-at-goal heuristic; its row is the best of them on the held-out set
+(chosen on the evaluation terrains themselves: an optimistic floor for the learners)."""
 """Speed of the off-road straight-at-goal baseline: the best of 1, 2, 3 and 4 m/s on the held-out
 terrains at difficulty 0.7 and 1.0 (``benchmarks/offroad_calibration.py``). Chosen on the evaluation
 terrains, so the baseline is slightly optimistic."""
@@ -245,18 +247,32 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
     from rtw.mppi import make_controller
 
     cfg = profile.run_config(job.task, "er", job.seed)
+    instances = range(cfg.eval.final_instances)
     if job.method == "mppi":
         controller = make_controller(job.task, seed=job.seed)
-        note = {
+        note: dict[str, Any] = {
             "privileged": "the whole map/terrain, exact pose, goal (nav: geodesic cost-to-go from the distance field)"
         }
     elif job.method == "heuristic" and job.task == "offroad":
-        controller = StraightAtGoalController(HEURISTIC_SPEED_MPS, OffroadConfig.from_overrides(**cfg.env))
-        note = {"controller": f"steer at the goal, {HEURISTIC_SPEED_MPS} m/s (no learning)"}
+        task_cfg = OffroadConfig.from_overrides(**cfg.env)
+        by_speed = {
+            v: evaluate_controller(job.task, StraightAtGoalController(v, task_cfg), instances, cfg.env, max_envs=4)
+            for v in HEURISTIC_SPEEDS_MPS
+        }
+        success = {v: sum(e["success"] for e in eps) / len(eps) for v, eps in by_speed.items()}
+        best = max(success, key=lambda v: (success[v], -v))
+        note = {
+            "controller": f"steer at the goal, {best} m/s, the best of {list(HEURISTIC_SPEEDS_MPS)} (no learning)",
+            "speed_mps": best,
+            "success_by_speed": {str(v): s for v, s in success.items()},
+        }
     else:
         raise ValueError(f"no {job.method!r} controller for task {job.task!r}")
     # dummy (in-process) envs: planner views carry whole maps/terrains
-    episodes = evaluate_controller(job.task, controller, range(cfg.eval.final_instances), cfg.env, max_envs=4)
+    if job.method == "heuristic":
+        episodes = by_speed[best]
+    else:
+        episodes = evaluate_controller(job.task, controller, instances, cfg.env, max_envs=4)
     result = {
         "task": job.task,
         "method": job.method,

@@ -64,8 +64,6 @@ class DomainRandomization(gym.Wrapper):
         self._base_cfg = env.unwrapped.cfg
 
     def _randomise(self) -> None:
-        from rtw.envs.offroad import WHEELS
-
         c, base, env = self.config, self._base_cfg, self.env.unwrapped
         u = self.rng.uniform
         self.draw = {
@@ -83,7 +81,7 @@ class DomainRandomization(gym.Wrapper):
         if not hasattr(self, "_base_mass"):
             self._base_mass = pb.getDynamicsInfo(car, -1)[0]
         pb.changeDynamics(car, -1, mass=self._base_mass * self.draw["mass_scale"])
-        for j in WHEELS:
+        for j in env.wheel_joints:
             pb.changeDynamics(car, j, lateralFriction=env.cfg.wheel_friction)
 
     def _noisy(self, obs: np.ndarray) -> np.ndarray:

@@ -16,10 +16,8 @@ from rtw.envs.offroad import (
 from rtw.envs.terrain import Terrain
 from rtw.vehicle import VehicleParams
 
-K = 11 * 11  # patch size of the default observation
-
-
 CFG = OffroadConfig()
+K = CFG.patch_shape[0] * CFG.patch_shape[1]  # patch size of the default observation
 
 
 def toward_goal(obs: np.ndarray, speed: float, cfg: OffroadConfig = CFG) -> np.ndarray:
@@ -91,7 +89,8 @@ def test_rollover_on_a_steep_side_slope(env):
     assert infos[0]["reward_tilt"] == pytest.approx(-0.05)
 
 
-def test_pybullet_ground_matches_the_numpy_terrain(env):
+def test_pybullet_ground_matches_the_numpy_terrain():
+    env = OffroadEnv()
     for index in (0, 1):  # the second one replaces the heightfield data in place
         env.reset(options={"instance": index})
         x, y = np.random.default_rng(index).uniform(-12, 12, (2, 100))
@@ -99,7 +98,61 @@ def test_pybullet_ground_matches_the_numpy_terrain(env):
         rays = p.rayTestBatch(top.tolist(), bottom.tolist(), physicsClientId=env._cid)
         z = np.array([r[3][2] for r in rays])
         err = np.abs(z - env.terrain.height(x, y))  # triangles vs bilinear: equal at nodes, cm apart inside
-        assert np.median(err) < 0.01 and err.max() < 0.1
+        assert np.median(err) < 0.01 and err.max() < 0.25  # boulder sides: up to ~ half a cell of slope 1-3
+    env.close()
+
+
+def open_loop(env: OffroadEnv, index: int, n: int = 40) -> np.ndarray:
+    """Poses of a fixed open-loop drive on ``index`` (steering sweep at 2.5 m/s)."""
+    env.reset(options={"instance": index})
+    poses = []
+    for t in range(n):
+        env.step(np.array([0.6 * np.sin(0.3 * t), 0.25]))
+        poses.append((*env._pos, env._roll, env._pitch, env._yaw))
+    return np.array(poses)
+
+
+def test_cached_terrain_replays_the_fresh_build():
+    fresh = OffroadEnv(OffroadConfig(terrain_cache=1), split="eval")
+    expected = {i: open_loop(fresh, i) for i in (0, 1, 2)}
+    cached = OffroadEnv(OffroadConfig(terrain_cache=2), split="eval")
+    # 0 and 1 generated; 0 again from the cache; 2 evicts 1; 1 is generated again
+    for i in (0, 1, 0, 2, 1, 0):
+        np.testing.assert_array_equal(open_loop(cached, i), expected[i], err_msg=f"instance {i}")
+    assert list(cached._cache) == [1, 0]
+    fresh.close()
+    cached.close()
+
+
+def test_training_replays_cached_terrains():
+    env = OffroadEnv(OffroadConfig(terrain_repeats=4, terrain_cache=8), split="train", seed=3)
+    picks = []
+    for _ in range(200):
+        picks.append(env._pick_instance())
+        env._cache[picks[-1]] = env._cache.pop(picks[-1], None)  # the cache's bookkeeping, no build
+        while len(env._cache) > 8:
+            env._cache.popitem(last=False)
+    assert 25 < len(set(picks)) < 90  # ~ 200 / 4 fresh terrains, each replayed a few times
+    env.close()
+
+
+def test_straight_drive_over_rock_fields_mostly_fails():
+    """At the default difficulty the boulder fields stop or flip a car driven straight at 3 m/s."""
+    from rtw.controllers import StraightAtGoalController
+
+    env = OffroadEnv(CFG, split="eval", instances=list(range(12)))
+    drive_straight = StraightAtGoalController(3.0, CFG)
+    outcome = []
+    for _ in range(12):
+        obs, _ = env.reset()
+        while True:
+            obs, _, term, trunc, info = env.step(drive_straight.act(obs)[0])
+            if term or trunc:
+                outcome.append(info["metrics"])
+                break
+    env.close()
+    assert np.mean([m["stuck"] + m["rollover"] for m in outcome]) > 0.5
+    assert np.mean([m["success"] for m in outcome]) < 0.3
 
 
 def test_timeout_truncates_and_vecenv_reports_it():

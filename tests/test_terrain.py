@@ -79,14 +79,15 @@ def test_patch_is_in_the_vehicle_frame():
     np.testing.assert_allclose(pt[0], [2, 0, -2], atol=1e-12)  # columns: to the left = -x
 
 
-def test_generation_is_seeded_and_splits_are_disjoint():
-    a, b = Terrain.generate("train", 3), Terrain.generate("train", 3)
+@pytest.mark.parametrize("generator", ["rock_fields", "hills_v1"])
+def test_generation_is_seeded_and_splits_are_disjoint(generator):
+    cfg = TerrainConfig.preset(generator)
+    a, b = Terrain.generate("train", 3, cfg), Terrain.generate("train", 3, cfg)
     np.testing.assert_array_equal(a.heights, b.heights)
     assert a.goal_xy == b.goal_xy and a.start_yaw == b.start_yaw
-    assert not np.allclose(a.heights, Terrain.generate("eval", 3).heights)
-    assert not np.allclose(a.heights, Terrain.generate("train", 4).heights)
-    cfg = TerrainConfig()
-    for t in (a, Terrain.generate("eval", 0)):
+    assert not np.allclose(a.heights, Terrain.generate("eval", 3, cfg).heights)
+    assert not np.allclose(a.heights, Terrain.generate("train", 4, cfg).heights)
+    for t in (a, Terrain.generate("eval", 0, cfg)):
         d = np.hypot(t.goal_xy[0] - t.start_xy[0], t.goal_xy[1] - t.start_xy[1])
         assert cfg.goal_distance_m[0] <= d <= cfg.goal_distance_m[1]
         assert t.inside(*t.goal_xy, margin=cfg.rim_width_m)
@@ -96,12 +97,35 @@ def test_generation_is_seeded_and_splits_are_disjoint():
         assert t.heights[0, 0] == -cfg.pin_height_m and t.heights[-1, -1] == cfg.pin_height_m
 
 
-def test_difficulty_scales_relief():
-    flat = Terrain.generate("eval", 1, difficulty=0.0)
-    assert flat.slope_deg_percentiles([99])[0] < 1e-6
-    med = [Terrain.generate("eval", 1, difficulty=d).slope_deg_percentiles([50])[0] for d in (0.3, 0.6, 1.0)]
+@pytest.mark.parametrize("generator", ["rock_fields", "hills_v1"])
+def test_difficulty_scales_relief(generator):
+    def terrain(d: float) -> Terrain:
+        return Terrain.generate("eval", 1, TerrainConfig.preset(generator, difficulty=d))
+
+    assert terrain(0.0).slope_deg_percentiles([99])[0] < 1e-6
+    med = [terrain(d).slope_deg_percentiles([50])[0] for d in (0.3, 0.6, 1.0)]
     assert med[0] < med[1] < med[2]
-    assert 20 < med[2] < 40  # the default terrain is steep
+    if generator == "hills_v1":
+        assert 20 < med[2] < 40  # steep hills everywhere
+    else:
+        assert med[2] < 12  # gentle ground ...
+        p995 = terrain(1.0).slope_deg_percentiles([99.5])[0]
+        assert p995 > 45  # ... with steep-sided boulders
+
+
+def test_rock_fields_block_the_straight_line_and_leave_pads_flat():
+    cfg = TerrainConfig()
+    blocked = 0
+    for i in range(20):
+        t = Terrain.generate("eval", i, cfg)
+        s, g = np.array(t.start_xy), np.array(t.goal_xy)
+        line = s + np.linspace(0.1, 0.9, 400)[:, None] * (g - s)  # points ~ 5 cm apart
+        blocked += np.max(np.abs(np.diff(t.height(*line.T)))) > 0.1  # a rise of 10 cm within 5 cm
+        for pad in (s, g):
+            r, q = t.roll_pitch(*pad, t.start_yaw, 0.325, 0.245)
+            assert abs(r) < 0.02 and abs(q) < 0.02
+        assert Terrain.generate("eval", i, cfg, difficulty=0.0).start_xy == t.start_xy  # layout without relief
+    assert blocked >= 12  # most straight lines cross a boulder
 
 
 def test_bad_input_is_named():
@@ -113,5 +137,9 @@ def test_bad_input_is_named():
         Terrain.generate("train", 0, bogus=1)
     with pytest.raises(ValueError, match="difficulty"):
         TerrainConfig(difficulty=-1)
+    with pytest.raises(ValueError, match="generator"):
+        TerrainConfig.preset("moon")
+    with pytest.raises(ValueError, match="rock_radius_m"):
+        TerrainConfig(rock_radius_m=(0.5, 0.2))
     with pytest.raises(ValueError, match="NaN"):
         Terrain(np.full((3, 3), np.nan), 0.1)

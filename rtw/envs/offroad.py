@@ -47,6 +47,7 @@ import contextlib
 import functools
 import os
 import sys
+from collections import OrderedDict
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
@@ -82,8 +83,9 @@ EVAL_INSTANCES = 30
 EVAL_POOL = 10_000
 """Instances of the eval split drawn when ``instances=None`` (the full held-out set is the first 30)."""
 
-WHEELS = (2, 3, 5, 7)
-STEERING = (4, 6)
+WHEELS = ("left_rear_wheel_joint", "right_rear_wheel_joint", "left_front_wheel_joint", "right_front_wheel_joint")
+STEERING = ("left_steering_hinge_joint", "right_steering_hinge_joint")
+"""Joint names of the racecar URDF (their indices depend on ``merge_fixed_links``)."""
 WHEEL_RADIUS = 0.05
 
 
@@ -92,12 +94,27 @@ class OffroadConfig:
     """Every coefficient, threshold and limit of the off-road task (SI units unless named)."""
 
     # terrain
+    terrain: str = "rock_fields"
+    """Terrain generator: ``"rock_fields"`` (boulder fields on gentle ground, the default) or
+    ``"hills_v1"`` (the first task's hills and domes); see :mod:`rtw.envs.terrain`."""
     difficulty: float = 1.0
-    """Terrain difficulty (0 flat, 1 the default hard terrain); see :class:`TerrainConfig`."""
-    goal_distance_m: tuple[float, float] = (8.0, 10.0)
-    """Range of the start-to-goal straight-line distance."""
+    """Terrain difficulty (0 flat, 1 the default terrain); see :class:`TerrainConfig`."""
+    goal_distance_m: tuple[float, float] | None = None
+    """Range of the start-to-goal straight-line distance; ``None``: the generator's default
+    (rock_fields 24-28 m, hills_v1 8-10 m)."""
+    terrain_params: dict[str, Any] | None = None
+    """Other :class:`TerrainConfig` fields to change (e.g. ``{"field_radius_m": [1, 2]}``)."""
     train_pool: int | None = None
     """Train instances are drawn from ``[0, train_pool)``; ``None`` = an unbounded stream."""
+    terrain_repeats: int = 4
+    """Training draws a fresh train terrain with probability ``1 / terrain_repeats`` and otherwise
+    replays one of the terrains in the env's cache (uniformly), so each is played ~this many times
+    and its generation (~6 ms) is paid once per that many episodes. 1: a fresh terrain every reset."""
+    terrain_cache: int = 8
+    """Generated terrains (and their PyBullet height lists) an env keeps, least recently used dropped
+    first. The heightfield upload (~7 ms) is paid on every change of terrain: several heightfield
+    bodies in one client would avoid it, but switching between them changes PyBullet's contact
+    ordering and so the physics (measured), which a replay must not."""
     # control and physics
     control_dt: float = 0.1
     """Control period (s): 10 Hz."""
@@ -127,7 +144,7 @@ class OffroadConfig:
     # episode
     goal_radius_m: float = 1.0
     """The goal is reached within this distance of the rear axle."""
-    max_time_s: float = 30.0
+    max_time_s: float = 60.0
     """Timeout (truncation)."""
     rollover_deg: float = 70.0
     """Rollover when the body's up-axis is tilted more than this from vertical."""
@@ -151,12 +168,12 @@ class OffroadConfig:
     tilt_threshold_deg: float = 35.0
     """Roll/pitch threshold of the tilt term."""
     # observation
-    patch_forward_m: tuple[float, float] = (-1.0, 3.0)
+    patch_forward_m: tuple[float, float] = (-1.0, 4.0)
     """Range ahead of the rear axle covered by the elevation patch."""
-    patch_lateral_m: tuple[float, float] = (-2.0, 2.0)
+    patch_lateral_m: tuple[float, float] = (-2.5, 2.5)
     """Range to the left (positive) covered by the elevation patch."""
-    patch_shape: tuple[int, int] = (11, 11)
-    """Patch points (forward, lateral)."""
+    patch_shape: tuple[int, int] = (21, 21)
+    """Patch points (forward, lateral): 0.25 m apart by default, finer than the smallest boulder."""
     patch_clip_m: float = 2.0
     """Relative heights are clipped to ± this."""
     goal_scale_m: float = 10.0
@@ -175,7 +192,11 @@ class OffroadConfig:
             raise ValueError("tilt_threshold_deg must be in (0, 90) and rollover_deg in (0, 180]")
         if self.train_pool is not None and self.train_pool < 1:
             raise ValueError(f"train_pool must be None or >= 1, got {self.train_pool}")
-        TerrainConfig(difficulty=self.difficulty, goal_distance_m=tuple(self.goal_distance_m))
+        if self.terrain_repeats < 1 or self.terrain_cache < 1:
+            raise ValueError(
+                f"terrain_repeats and terrain_cache must be >= 1, got {self.terrain_repeats}, {self.terrain_cache}"
+            )
+        self.terrain_config()
 
     @property
     def substeps(self) -> int:
@@ -187,7 +208,11 @@ class OffroadConfig:
         return self.patch_shape[0] * self.patch_shape[1] + 7
 
     def terrain_config(self) -> TerrainConfig:
-        return TerrainConfig(difficulty=self.difficulty, goal_distance_m=tuple(self.goal_distance_m))
+        """The terrain generator's configuration of this task."""
+        extra = {k: tuple(v) if isinstance(v, list) else v for k, v in (self.terrain_params or {}).items()}
+        if self.goal_distance_m is not None:
+            extra["goal_distance_m"] = tuple(self.goal_distance_m)
+        return TerrainConfig.preset(self.terrain, difficulty=self.difficulty, **extra)
 
     @classmethod
     def from_overrides(cls, base: OffroadConfig | None = None, **overrides: Any) -> OffroadConfig:
@@ -197,7 +222,7 @@ class OffroadConfig:
         if unknown:
             raise TypeError(f"unknown OffroadConfig fields {unknown}; known fields are {sorted(names)}")
         for k in ("goal_distance_m", "patch_forward_m", "patch_lateral_m", "patch_shape"):
-            if k in overrides:
+            if overrides.get(k) is not None:
                 overrides[k] = tuple(overrides[k])
         return replace(base or cls(), **overrides)
 
@@ -304,8 +329,20 @@ class OffroadEnv(gym.Env):
         self._hf_shape = -1
         self._hf_body = -1
         self._hf_key: tuple = ()
+        self._cache: OrderedDict[int, tuple[Terrain, list[float]]] = OrderedDict()  # least recent first
+        # URDF_MERGE_FIXED_LINKS would save ~15 % of the physics time but drops the chassis' inertial
+        # offset in pybullet 3.2 (centre of mass moves 14 cm back to the rear axle): not used.
         self._car = self._p.loadURDF("racecar/racecar.urdf", [0, 0, 0.2], flags=p.URDF_USE_IMPLICIT_CYLINDER)
-        for j in WHEELS:
+        joints = {self._p.getJointInfo(self._car, j)[1].decode(): j for j in range(self._p.getNumJoints(self._car))}
+        self.wheel_joints = [joints[name] for name in WHEELS]
+        self.steering_joints = [joints[name] for name in STEERING]
+        u = np.linspace(c.patch_forward_m[0], c.patch_forward_m[1], c.patch_shape[0])[:, None]
+        v = np.linspace(c.patch_lateral_m[0], c.patch_lateral_m[1], c.patch_shape[1])[None, :]
+        self._patch_uv = (
+            np.append(np.broadcast_to(u, c.patch_shape).ravel(), 0.0),
+            np.append(np.broadcast_to(v, c.patch_shape).ravel(), 0.0),
+        )
+        for j in self.wheel_joints:
             self._p.changeDynamics(
                 self._car,
                 j,
@@ -323,21 +360,34 @@ class OffroadEnv(gym.Env):
             i = self.instances[self._next_instance % len(self.instances)]
             self._next_instance += 1
             return i
-        hi = EVAL_POOL if self.split == "eval" else (self.cfg.train_pool or 2**31 - 1)
-        return int(self._rng.integers(0, hi))
+        if self.split == "eval":
+            return int(self._rng.integers(0, EVAL_POOL))
+        cached = sorted(self._cache)
+        if self.cfg.terrain_repeats > 1 and cached and self._rng.uniform() >= 1.0 / self.cfg.terrain_repeats:
+            return int(cached[self._rng.integers(0, len(cached))])
+        return int(self._rng.integers(0, self.cfg.train_pool or 2**31 - 1))
 
     def _load_terrain(self, index: int, terrain: Terrain | None = None) -> None:
-        """Make instance ``index`` (or a given ``terrain``, index -1) the PyBullet ground."""
+        """Make instance ``index`` of this env's split (or a given ``terrain``, index -1) the ground."""
         if terrain is None and self.terrain is not None and index == self.instance:
             return
-        t = terrain if terrain is not None else Terrain.generate(self.split, index, self._terrain_cfg)
+        if terrain is not None:
+            t, data = terrain, terrain.heights.ravel(order="F").tolist()
+        elif index in self._cache:
+            self._cache.move_to_end(index)
+            t, data = self._cache[index]
+        else:
+            t = Terrain.generate(self.split, index, self._terrain_cfg)
+            data = t.heights.ravel(order="F").tolist()  # PyBullet: x index fastest; a list parses faster
+            self._cache[index] = (t, data)
+            while len(self._cache) > self.cfg.terrain_cache:
+                self._cache.popitem(last=False)
         nx, ny = t.shape
         # PyBullet centres a heightfield on its grid and its height range; a replaced one keeps the
         # first one's centre, so the data are replaced in place only when the centre is unchanged
         # (always, for generated terrains: their corners are pinned to the same height range).
         centre = (0.5 * (t.x_min + t.x_max), 0.5 * (t.y_min + t.y_max), 0.5 * (t.heights.min() + t.heights.max()))
         key = (nx, ny, t.resolution, *np.round(centre, 9))
-        data = t.heights.ravel(order="F").tolist()  # PyBullet: x index fastest; a list parses faster
         kw = dict(meshScale=[t.resolution, t.resolution, 1.0], heightfieldData=data)
         kw.update(numHeightfieldRows=nx, numHeightfieldColumns=ny)
         if self._hf_shape >= 0 and key == self._hf_key:
@@ -379,7 +429,7 @@ class OffroadEnv(gym.Env):
         orn = self._p.getQuaternionFromEuler([float(roll), float(pitch), t.start_yaw])
         self._p.resetBasePositionAndOrientation(self._car, [sx, sy, z], orn)
         self._p.resetBaseVelocity(self._car, [0, 0, 0], [0, 0, 0])
-        for j in (*WHEELS, *STEERING):
+        for j in (*self.wheel_joints, *self.steering_joints):
             self._p.resetJointState(self._car, j, 0.0, 0.0)
         self._apply(0.0, 0.0)
         for _ in range(self.cfg.settle_steps):
@@ -471,7 +521,7 @@ class OffroadEnv(gym.Env):
         c = self.cfg
         p.setJointMotorControlArray(
             self._car,
-            WHEELS,
+            self.wheel_joints,
             p.VELOCITY_CONTROL,
             targetVelocities=[speed_cmd / WHEEL_RADIUS] * 4,
             forces=[c.wheel_torque_nm] * 4,
@@ -479,7 +529,7 @@ class OffroadEnv(gym.Env):
         )
         p.setJointMotorControlArray(
             self._car,
-            STEERING,
+            self.steering_joints,
             p.POSITION_CONTROL,
             targetPositions=[steer] * 2,
             forces=[c.steer_force] * 2,
@@ -503,9 +553,11 @@ class OffroadEnv(gym.Env):
     def _obs(self) -> np.ndarray:
         c = self.cfg
         x, y, yaw = self._pos[0], self._pos[1], self._yaw
-        patch = self.terrain.patch(x, y, yaw, c.patch_forward_m, c.patch_lateral_m, c.patch_shape)
-        gx, gy = self.terrain.goal_xy[0] - x, self.terrain.goal_xy[1] - y
         cy, sy = np.cos(yaw), np.sin(yaw)
+        u, v = self._patch_uv  # body-frame patch points, the last one the rear axle itself
+        h = self.terrain.height(x + u * cy - v * sy, y + u * sy + v * cy)
+        patch = h[:-1] - h[-1]  # as Terrain.patch(..., relative=True), in one lookup
+        gx, gy = self.terrain.goal_xy[0] - x, self.terrain.goal_xy[1] - y
         goal = np.array([cy * gx + sy * gy, -sy * gx + cy * gy]) / c.goal_scale_m
         tail = [
             *np.clip(goal, -4, 4),
