@@ -2,9 +2,11 @@
 
 The method lives in three small pieces: :mod:`rtw.rewards` (what the reward terms are),
 :mod:`rtw.weights` / :mod:`rtw.teacher` (who picks the weights), and :mod:`rtw.shaping` /
-:mod:`rtw.training` (how the weights reach Stable-Baselines3).
+:mod:`rtw.training` (how the weights reach Stable-Baselines3). ``import rtw`` registers the tasks'
+Gymnasium ids (``rtw/Navigation-v0``, ``rtw/Offroad-v0``, ``rtw/TinyCorridor-v0``).
 """
 
+from rtw.envs import registration as _registration  # noqa: F401  (Gymnasium ids: rtw/Navigation-v0, ...)
 from rtw.rewards import RewardSpec
 
 __all__ = ["RewardSpec"]

@@ -3,7 +3,8 @@
 Every task module exposes ``REWARD_SPEC`` (its :class:`rtw.rewards.RewardSpec`), ``METRICS`` (the
 episode-metric names it writes to ``info["metrics"]`` at episode end, Table II columns first),
 ``EVAL_INSTANCES`` (size of the full held-out set) and ``make_vec(...)`` returning an SB3 ``VecEnv``.
-Modules are imported lazily so that ``import rtw.envs`` does not load PyBullet.
+Modules are imported lazily so that ``import rtw.envs`` does not load PyBullet (nor torch). The
+Gymnasium ids (``rtw/Navigation-v0`` ...) are registered by :mod:`rtw.envs.registration`.
 """
 
 from __future__ import annotations
@@ -11,11 +12,12 @@ from __future__ import annotations
 import importlib
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any
-
-from stable_baselines3.common.vec_env import VecEnv
+from typing import TYPE_CHECKING, Any
 
 from rtw.rewards import RewardSpec
+
+if TYPE_CHECKING:  # importing SB3 loads torch: ``import rtw`` (Gymnasium ids) stays light
+    from stable_baselines3.common.vec_env import VecEnv
 
 TASKS: dict[str, str] = {
     "nav": "rtw.envs.navigation",
