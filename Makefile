@@ -6,6 +6,15 @@ BIN := $(VENV)/bin
 PROFILE ?= quick
 OUT ?= runs
 STAMP := $(VENV)/.installed
+# torch goes in first, pinned. TORCH_INDEX is the wheel index it comes from when reachable: PyTorch's
+# CPU builds by default (plain PyPI gives Linux a multi-GB CUDA build). Unreachable (offline, a local
+# mirror), torch comes from pip's configured indexes. Another build: TORCH_INDEX=.../whl/cu128, or
+# TORCH_INDEX= for PyPI's default; another version: TORCH_SPEC=torch==X (then rm -rf .venv, make setup).
+TORCH_SPEC ?= torch==2.13.0
+TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
+# JupyterLab refuses to run as root (every container) without --allow-root; LAB_FLAGS adds others
+ALLOW_ROOT = $(if $(filter 0,$(shell id -u)),--allow-root)
+LAB_FLAGS ?=
 export MPLBACKEND := Agg
 export OMP_NUM_THREADS ?= 1
 
@@ -17,11 +26,19 @@ help:  ## list the targets
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q torch==2.13.0
+	@if [ -n "$(TORCH_INDEX)" ] && $(BIN)/python -c "import sys, urllib.request as u; u.urlopen(sys.argv[1].rstrip('/') + '/torch/', timeout=10)" "$(TORCH_INDEX)" 2>/dev/null; then \
+	  echo "torch: $(TORCH_SPEC) from $(TORCH_INDEX)"; \
+	  $(BIN)/python -m pip install -q --timeout 30 --index-url "$(TORCH_INDEX)" "$(TORCH_SPEC)" \
+	    || { echo "torch: not on $(TORCH_INDEX); from pip's configured indexes"; $(BIN)/python -m pip install -q "$(TORCH_SPEC)"; }; \
+	else \
+	  echo "torch: $(if $(TORCH_INDEX),$(TORCH_INDEX) not reachable; )$(TORCH_SPEC) from pip's configured indexes"; \
+	  $(BIN)/python -m pip install -q "$(TORCH_SPEC)"; \
+	fi
+	@$(BIN)/python -W ignore -c "import torch; print('torch', torch.__version__, '| CUDA', torch.version.cuda or 'none (CPU build)')"
 	$(BIN)/python -m pip install -q -e ".[dev,notebooks]"
 	touch $(STAMP)
 
-setup: $(STAMP)  ## create .venv and install torch (CPU) then rtw with its extras (idempotent)
+setup: $(STAMP)  ## create .venv, install torch (CPU build unless TORCH_INDEX says otherwise), then rtw and its extras
 
 test: $(STAMP)  ## run the test suite (includes executing every notebook in smoke mode)
 	$(BIN)/python -m pytest
@@ -43,8 +60,8 @@ notebooks: $(STAMP)  ## execute every notebook in place with the committed data 
 notebooks-check: $(STAMP)  ## execute every notebook in smoke mode without writing them
 	RTW_PROFILE=smoke $(BIN)/python -m rtw.notebooks --execute
 
-lab: $(STAMP)  ## open JupyterLab on the notebooks
-	$(BIN)/jupyter lab notebooks/
+lab: $(STAMP)  ## open JupyterLab on the notebooks (as root too; LAB_FLAGS=--no-browser ...)
+	$(BIN)/jupyter lab $(ALLOW_ROOT) $(LAB_FLAGS) notebooks/
 
 sweep: $(STAMP)  ## train the sweep of PROFILE (default quick) into OUT (default runs/), resuming
 	$(BIN)/rtw sweep --profile $(PROFILE) --out $(OUT)
