@@ -1,0 +1,52 @@
+"""What a built wheel ships: every profile file of the source tree, the licence, its SPDX metadata."""
+
+import shutil
+import subprocess
+import sys
+import tomllib
+import zipfile
+from email.parser import Parser
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> zipfile.ZipFile:
+    # from a clean copy: a build/ or *.egg-info left in the work tree (an editable install writes one)
+    # lists files that the package-data rules alone would leave out
+    src, out = tmp_path_factory.mktemp("src"), tmp_path_factory.mktemp("wheel")
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, src / name)
+    shutil.copytree(ROOT / "rtw", src / "rtw", ignore=shutil.ignore_patterns("__pycache__"))
+    # no build isolation: the venv's setuptools (a dev extra) builds it offline, in a few seconds
+    cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(out), str(src)]
+    subprocess.run(cmd, check=True, capture_output=True, cwd=src)
+    (path,) = out.glob("rtw-*.whl")
+    return zipfile.ZipFile(path)
+
+
+def test_wheel_ships_every_profile_of_the_source_tree(wheel):
+    source = {p.relative_to(ROOT).as_posix(): p.read_bytes() for p in (ROOT / "rtw" / "profiles").rglob("*.toml")}
+    packaged = {n: wheel.read(n) for n in wheel.namelist() if n.startswith("rtw/profiles/") and n.endswith(".toml")}
+    assert any("/calibration/" in n for n in source) and any("/ablations/" in n for n in source)
+    assert sorted(packaged) == sorted(source)
+    assert packaged == source
+
+
+def test_wheel_carries_the_licence_and_an_spdx_expression(wheel):
+    names = wheel.namelist()
+    (meta_name,) = [n for n in names if n.endswith(".dist-info/METADATA")]
+    meta = Parser().parsestr(wheel.read(meta_name).decode())
+    assert meta["License-Expression"] == "MIT"
+    assert meta.get_all("License-File") == ["LICENSE"]
+    (licence,) = [n for n in names if n.endswith(".dist-info/licenses/LICENSE")]
+    assert wheel.read(licence) == (ROOT / "LICENSE").read_bytes()
+    assert b"MIT License" in wheel.read(licence) and b"the rtw authors" in wheel.read(licence)
+
+
+def test_pyproject_license_is_an_spdx_string():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["license"] == "MIT" and project["license-files"] == ["LICENSE"]
