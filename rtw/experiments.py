@@ -349,7 +349,9 @@ def sweep(
     """Run every unfinished job of a profile; finished jobs are skipped, partial ones resumed.
 
     :param workers: parallel processes for the local backend (one run per core).
-    :param backend: ``"local"`` (a process pool) or ``"ray"`` (a Ray cluster, or Ray's local mode).
+    :param backend: ``"local"`` (a process pool) or ``"ray"``: one Ray task of 1 CPU per run, on the
+        cluster of an earlier ``ray.init(address=...)``, else on the one ``RAY_ADDRESS`` names, else on a
+        local cluster of ``workers`` CPUs started here.
     :param only: restrict to these jobs (default: the whole profile).
     :param echo: receives one line per finished run.
     """
@@ -374,11 +376,22 @@ def _execute(profile_name: str, jobs: list[Job], out: str, workers: int, backend
     if backend == "ray":
         import ray
 
-        if not ray.is_initialized():
-            ray.init(num_cpus=workers, include_dashboard=False, ignore_reinit_error=True)
+        if not ray.is_initialized():  # a caller's ray.init(address=...) is kept
+            if os.environ.get("RAY_ADDRESS"):  # an existing cluster: its nodes and CPUs
+                ray.init()
+            else:  # a local cluster of `workers` CPUs
+                ray.init(num_cpus=workers, include_dashboard=False)
+        # workers may run elsewhere (another node, another working directory): absolute paths only;
+        # on a multi-node cluster, `out` must be on a file system that every node shares
+        out = str(Path(out).resolve())
+        if profile_name.endswith(".toml"):
+            profile_name = str(Path(profile_name).resolve())
         remote = ray.remote(num_cpus=1)(_run_job_safely)
-        refs = [remote.remote(profile_name, j, out) for j in jobs]
-        return [_echo_result(ray.get(ref), echo) for ref in refs]
+        pending, done_results = [remote.remote(profile_name, j, out) for j in jobs], []
+        while pending:  # in the order they finish, as the local pool reports them
+            ready, pending = ray.wait(pending, num_returns=1)
+            done_results.append(_echo_result(ray.get(ready[0]), echo))
+        return done_results
     if backend != "local":
         raise ValueError(f"unknown backend {backend!r}; use 'local' or 'ray'")
     if workers <= 1:

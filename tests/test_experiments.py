@@ -166,15 +166,37 @@ def test_cli_train_and_status(tmp_path, capsys):
     assert experiments.PROFILES
 
 
-def test_ray_backend_runs_the_same_jobs(tmp_path):
-    ray = pytest.importorskip("ray")  # optional extra: pip install "rtw[ray]"
-    jobs = [Job("tiny", "er", 0), Job("tiny", "rtw", 0)]
-    try:
-        results = sweep("smoke", tmp_path, workers=2, backend="ray", only=jobs, echo=lambda _: None)
+def _results(out, profile="smoke"):
+    """Everything a run writes that does not depend on timing: eval.json, and progress.csv without
+    its clock columns."""
+    progress = progress_table(out, profile).drop(columns=["rollout_s", "wall_s", "cpu_s"])
+    keys = ["task", "method", "seed", "iteration"]
+    progress = progress.sort_values(keys).reset_index(drop=True)
+    evals = {p.relative_to(out).as_posix(): json.loads(p.read_text()) for p in sorted(out.rglob("eval.json"))}
+    return progress, evals
+
+
+def test_the_smoke_sweep_on_a_real_local_ray_cluster_equals_the_local_pool(tmp_path):
+    import ray  # a dev extra: CI runs this test
+
+    jobs = [j for j in load_profile("smoke").jobs() if j.seed == 0]  # every task, method and the proxy
+    assert {j.task for j in jobs} == {"tiny", "nav", "offroad", "offroad_proxy"}
+    local, on_ray = tmp_path / "local", tmp_path / "ray"
+    assert all("error" not in r for r in sweep("smoke", local, workers=2, only=jobs, echo=lambda _: None))
+    assert not ray.is_initialized()
+    try:  # the sweep starts a local cluster of 2 CPUs itself (a raylet and worker processes, not local mode)
+        results = sweep("smoke", on_ray, workers=2, backend="ray", only=jobs, echo=lambda _: None)
+        assert ray.cluster_resources()["CPU"] == 2
     finally:
         ray.shutdown()
     assert all("error" not in r for r in results), results
-    assert all(job_state(j, tmp_path, "smoke") == "done" for j in jobs)
+    assert sorted((r["task"], r["method"]) for r in results) == sorted((j.task, j.method) for j in jobs)
+    argv = json.loads((Job("nav", "rtw", 0).folder(on_ray, "smoke") / "provenance.json").read_text())["argv"]
+    assert "default_worker.py" in argv[0]  # trained in a Ray worker process
+    (p_local, e_local), (p_ray, e_ray) = _results(local), _results(on_ray)
+    assert len(e_local) == len(jobs) and sorted(e_local) == sorted(e_ray)
+    assert e_local == e_ray
+    pd.testing.assert_frame_equal(p_local, p_ray)
 
 
 def test_collect_accepts_a_profile_file(tmp_path):
