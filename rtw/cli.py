@@ -4,54 +4,156 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 DEFAULT_PROFILE = os.environ.get("RTW_PROFILE", "quick")
+PROFILE_HELP = "smoke (seconds), quick, paper, or a .toml path; $RTW_PROFILE sets the default"
+EPILOG = (
+    "environment: RTW_PROFILE sets the default --profile of every command (now: %(profile)s). "
+    "A first run of seconds: rtw train --task nav --method er --profile smoke. "
+    "'rtw COMMAND --help' shows each command's options and their defaults."
+)
+
+
+def _seed(text: str) -> int:
+    """argparse type of ``--seed``: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default, except options that have none (required ones, and
+    those whose help says what leaving them out means)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.required:
+            return action.help
+        return super()._get_help_string(action)
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rtw", description="Reward Training Wheels: train, sweep, evaluate, plot.")
-    sub = p.add_subparsers(dest="command", required=True)
+    from rtw.experiments import KNOWN_METHODS, known_tasks
 
-    t = sub.add_parser("train", help="train one run (resumes a partial run in the same folder)")
-    t.add_argument("--task", required=True, help="nav, offroad or tiny")
-    t.add_argument("--method", required=True, help="er, rr, rtw, schedule, half or primary_only")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--profile", default=DEFAULT_PROFILE, help="smoke, quick, paper or a .toml path")
-    t.add_argument("--out", default="runs", help="parent folder of run folders")
+    tasks, methods = known_tasks(), KNOWN_METHODS
+    fmt = _Formatter
+    p = argparse.ArgumentParser(
+        prog="rtw",
+        description="Reward Training Wheels: train, sweep, evaluate, plot.",
+        epilog=EPILOG % {"profile": DEFAULT_PROFILE},
+        formatter_class=fmt,
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, text: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=text, description=text, formatter_class=fmt)
+
+    def profile_option(parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("--profile", default=DEFAULT_PROFILE, help=PROFILE_HELP)
+
+    def out_option(parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("--out", default="runs", help="parent folder of run folders (<out>/<profile>/<task>/...)")
+
+    t = command("train", "train one run (resumes a partial run in the same folder); prints its summary as JSON")
+    t.add_argument(
+        "--task",
+        required=True,
+        choices=tasks,
+        help="the task, required (offroad_proxy: the Table III proxy of a finished offroad run)",
+    )
+    t.add_argument(
+        "--method",
+        required=True,
+        choices=methods,
+        help="the method, required (mppi and heuristic: controllers that do not learn)",
+    )
+    t.add_argument("--seed", type=_seed, default=0, help="seed of the run (>= 0)")
+    profile_option(t)
+    out_option(t)
     t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     t.add_argument(
         "--extend",
         action="store_true",
-        help="train a finished (or partial) run further after raising total_timesteps in its profile",
+        help="train a finished (or partial) run further after raising total_timesteps in its profile; "
+        "without it, a run folder trained under another config is refused",
     )
 
-    s = sub.add_parser("sweep", help="every task x method x seed of a profile, skipping finished runs")
-    s.add_argument("--profile", default=DEFAULT_PROFILE)
-    s.add_argument("--out", default="runs")
-    s.add_argument("--workers", type=int, default=2, help="parallel runs (one per core)")
-    s.add_argument("--backend", default="local", choices=["local", "ray"])
-    s.add_argument("--tasks", nargs="*", help="restrict to these tasks")
-    s.add_argument("--methods", nargs="*", help="restrict to these methods (mppi included)")
+    s = command("sweep", "every task x method x seed of a profile, skipping finished runs, resuming partial ones")
+    profile_option(s)
+    out_option(s)
+    s.add_argument(
+        "--workers", type=_positive, default=2, help="parallel runs (one per core; a local Ray cluster's CPUs)"
+    )
+    s.add_argument(
+        "--backend",
+        default="local",
+        choices=["local", "ray"],
+        help="local process pool, or Ray (the cluster named by $RAY_ADDRESS, else a local one)",
+    )
+    s.add_argument(
+        "--tasks",
+        nargs="+",
+        choices=tasks,
+        metavar="TASK",
+        help=f"only these tasks, of {', '.join(tasks)} (default: every task of the profile)",
+    )
+    s.add_argument(
+        "--methods",
+        nargs="+",
+        choices=methods,
+        metavar="METHOD",
+        help=f"only these methods, of {', '.join(methods)} (default: every method of the profile)",
+    )
 
-    e = sub.add_parser("evaluate", help="final evaluation of a run folder on the full held-out set")
+    e = command("evaluate", "final evaluation of a run folder on the full held-out set; prints its summary as JSON")
     e.add_argument("run", help="run folder (holds config.json and checkpoint.pt)")
 
-    st = sub.add_parser("status", help="what is done, running, partial or missing")
-    st.add_argument("--profile", default=DEFAULT_PROFILE)
-    st.add_argument("--out", default="runs")
+    st = command("status", "what is done, running, partial or missing in the sweep of a profile")
+    profile_option(st)
+    out_option(st)
 
-    c = sub.add_parser("collect", help="copy small result files from run folders into data/")
-    c.add_argument("--profile", default=DEFAULT_PROFILE)
-    c.add_argument("--out", default="runs")
-    c.add_argument("--data", default="data")
+    c = command("collect", "copy the small result files of a profile's run folders into data/")
+    profile_option(c)
+    out_option(c)
+    c.add_argument("--data", default="data", help="folder of committed results (written: <data>/<profile>/...)")
 
-    f = sub.add_parser("figures", help="regenerate every table and figure from data/")
-    f.add_argument("--data", default="data")
-    f.add_argument("--figures", default="figures")
+    f = command("figures", "regenerate every table and figure from data/ (no training)")
+    f.add_argument("--data", default="data", help="folder of committed results to read")
+    f.add_argument("--figures", default="figures", help="folder the tables and plots are written to")
     return p
+
+
+def _print_json(obj: Any, indent: int | None = None) -> None:
+    """Print ``obj`` as strict JSON: NaN and infinities (undefined values) become ``null``."""
+
+    def defined(x: Any) -> Any:
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: defined(v) for k, v in x.items()}
+        if isinstance(x, list | tuple):
+            return [defined(v) for v in x]
+        return x
+
+    print(json.dumps(defined(obj), indent=indent, allow_nan=False))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,20 +169,27 @@ def _dispatch(args: argparse.Namespace) -> int:
     from rtw import experiments
 
     if args.command == "train":
-        profile = experiments.load_profile(args.profile)
         job = experiments.Job(args.task, args.method, args.seed)
         summary = experiments.run_job(
             args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend
         )
-        print(json.dumps(summary))
+        _print_json(summary)
         return 0
     if args.command == "sweep":
         profile = experiments.load_profile(args.profile)
+        every = profile.jobs()
         jobs = [
             j
-            for j in profile.jobs()
+            for j in every
             if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
         ]
+        if not jobs:
+            raise ValueError(
+                f"no run of profile {profile.name!r} matches --tasks {' '.join(args.tasks or ['(any)'])} "
+                f"--methods {' '.join(args.methods or ['(any)'])}; its tasks are "
+                f"{', '.join(dict.fromkeys(j.task for j in every))} and its methods "
+                f"{', '.join(dict.fromkeys(j.method for j in every))}"
+            )
         from tqdm.auto import tqdm
 
         todo = [j for j in jobs if experiments.job_state(j, Path(args.out), profile.name) != "done"]
@@ -105,7 +214,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         from rtw.evaluate import evaluate_run
 
         result = evaluate_run(Path(args.run))
-        print(json.dumps(result["summary"], indent=2))
+        _print_json(result["summary"], indent=2)
         return 0
     if args.command == "collect":
         from rtw.figures import write_data_readme

@@ -9,6 +9,7 @@ A *profile* is a TOML file (``rtw/profiles/{smoke,quick,paper}.toml`` or any pat
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 import tomllib
@@ -21,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from rtw.teacher import TeacherConfig
-from rtw.training import METHODS, EvalConfig, RunConfig, StudentConfig, train, write_json
+from rtw.training import METHODS, EvalConfig, RunConfig, StudentConfig, config_as_saved, train, write_json
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
@@ -173,6 +174,61 @@ def load_profile(name_or_path: str | Path) -> Profile:
     return Profile(_read_profile(path), path.stem)
 
 
+# --- checks before anything is written ------------------------------------------------------------
+def known_tasks() -> tuple[str, ...]:
+    """Every task a job can name: the tasks of :data:`rtw.envs.TASKS` and the Table III proxy."""
+    from rtw.envs import TASKS
+
+    return (*sorted(TASKS), PROXY_TASK)
+
+
+KNOWN_METHODS = (*METHODS, *CONTROLLER_METHODS)
+"""Every method a job can name: the training methods and the controllers that do not learn."""
+_CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "heuristic": ("offroad",)}
+
+
+def validate_job(job: Job) -> None:
+    """Raise ``ValueError`` naming the known values for an unknown task or method, a controller on a
+    task it has no baseline for, or a negative seed."""
+    tasks = known_tasks()
+    if job.task not in tasks:
+        raise ValueError(f"unknown task {job.task!r}; known tasks are {', '.join(tasks)}")
+    if job.method not in KNOWN_METHODS:
+        raise ValueError(f"unknown method {job.method!r}; known methods are {', '.join(KNOWN_METHODS)}")
+    if job.method in _CONTROLLER_TASKS and job.task not in _CONTROLLER_TASKS[job.method]:
+        runs_on = ", ".join(_CONTROLLER_TASKS[job.method])
+        raise ValueError(f"no {job.method!r} baseline for task {job.task!r}; it runs on {runs_on}")
+    if isinstance(job.seed, bool) or not isinstance(job.seed, int) or job.seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {job.seed!r}")
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
+
+
+def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
+    """How the config saved in a training job's run folder differs from the profile's (``"a.b 1 -> 2,
+    ..."``), or ``None`` when it does not (or there is no saved config, or the job trains nothing)."""
+    path = job.folder(Path(out), profile.name) / "config.json"
+    if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
+        return None
+    saved = _flat(json.loads(path.read_text()))
+    new = _flat(config_as_saved(profile.run_config(job.task, job.method, job.seed)))
+    differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
+    return ", ".join(f"{k} {saved.get(k)!r} -> {new.get(k)!r}" for k in differing) or None
+
+
+def _refuse_changed(folder: Path, change: str) -> ValueError:
+    return ValueError(
+        f"run folder {folder} was trained with another config ({change}). To train it further after raising "
+        "total_timesteps, pass --extend (rtw train ... --extend); to train the new config from scratch, use "
+        "another --out folder or delete that one"
+    )
+
+
 # --- running ------------------------------------------------------------------------------------
 def job_state(job: Job, out: Path, profile: str) -> str:
     """``done`` (eval.json), ``running`` (a live process holds the lock), ``partial`` or ``missing``."""
@@ -195,12 +251,18 @@ def run_job(
         (:func:`rtw.training.extend_run`).
     """
     profile = load_profile(profile_name)
+    validate_job(job)  # bad names, a profile without the task's table: refused before any folder is made
+    if job.task != PROXY_TASK:
+        profile.run_config(job.task, job.method if job.method in METHODS else "er", job.seed)
     folder = job.folder(Path(out), profile.name)
-    folder.mkdir(parents=True, exist_ok=True)
     if extend and (job.method in CONTROLLER_METHODS or job.task == PROXY_TASK):
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
-    if (folder / "eval.json").exists() and not extend:  # finished by another sweep since this one listed its jobs
+    if (folder / "eval.json").exists() and not extend:  # finished (by another sweep since this one listed it)
+        change = config_change(profile, job, out)
+        if change:
+            raise _refuse_changed(folder, change)
         return _job_summary(job, json.loads((folder / "eval.json").read_text()), 0.0)
+    folder.mkdir(parents=True, exist_ok=True)
     if not _take_lock(folder / "lock"):
         return {
             "task": job.task,
@@ -231,9 +293,14 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
         "method": job.method,
         "seed": job.seed,
         "success_rate": s["success_rate"],
-        "time_s": s.get("time_s"),
+        "time_s": _defined(s.get("time_s")),  # None (JSON null) when no episode succeeded
         "wall_s": wall_s,
     }
+
+
+def _defined(x: Any) -> Any:
+    """``x``, or ``None`` for a NaN or infinite float (undefined: JSON has no NaN)."""
+    return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
 def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any]:
@@ -357,9 +424,15 @@ def sweep(
     """
     profile = load_profile(profile_name)
     out = Path(out)
-    todo = [
-        j for j in (list(only) if only is not None else profile.jobs()) if job_state(j, out, profile.name) != "done"
-    ]
+    jobs = list(only) if only is not None else profile.jobs()
+    for job in jobs:
+        validate_job(job)
+    todo = [j for j in jobs if job_state(j, out, profile.name) != "done"]
+    changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
+    if changed:  # finished under another config: skipping them would pass old results off as the new config's
+        job, change = changed[0]
+        more = f" (and {len(changed) - 1} more runs)" if len(changed) > 1 else ""
+        raise _refuse_changed(job.folder(out, profile.name), change + more)
     results: list[dict[str, Any]] = []
     if not todo:
         echo(f"sweep {profile.name}: nothing to do, every run is done")

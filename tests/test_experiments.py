@@ -160,8 +160,9 @@ def test_cli_train_and_status(tmp_path, capsys):
     assert summary["task"] == "tiny" and 0 <= summary["success_rate"] <= 1
     assert main(["status", "--profile", "smoke", "--out", str(tmp_path)]) == 0
     assert "done     tiny/er/seed0" in capsys.readouterr().out
-    assert main(["train", "--task", "tiny", "--method", "nope", "--profile", "smoke", "--out", str(tmp_path)]) == 2
-    assert "unknown method" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:  # argparse refuses it (tests/test_cli.py has the rest)
+        main(["train", "--task", "tiny", "--method", "nope", "--profile", "smoke", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2 and "invalid choice: 'nope'" in capsys.readouterr().err
     assert main(["evaluate", str(tmp_path / "missing")]) == 2
     assert experiments.PROFILES
 

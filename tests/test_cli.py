@@ -1,0 +1,151 @@
+"""The command line: help and defaults on every option, bad names refused without leaving folders,
+strict JSON summaries, a changed config refused without --extend."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rtw import cli
+from rtw.experiments import CONTROLLER_METHODS, Job, _job_summary, run_job, sweep
+from rtw.training import METHODS
+
+
+def strict_json(text: str):
+    def refuse(constant: str):
+        raise ValueError(f"not JSON: {constant}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    """``rtw argv`` in this process: (exit code, stdout, stderr); argparse's exits included."""
+    try:
+        code = cli.main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def subcommands():
+    parser = cli._parser()
+    (action,) = [a for a in parser._actions if a.dest == "command"]
+    return parser, action.choices
+
+
+def test_every_option_has_help_and_shows_its_default():
+    parser, commands = subcommands()
+    formatter = cli._Formatter("rtw")
+    assert "RTW_PROFILE" in parser.format_help()
+    for name, sub in commands.items():
+        options = [a for a in sub._actions if a.option_strings and a.dest != "help"]
+        for a in options:
+            assert a.help and len(a.help) > 10, (name, a.dest)
+            text = formatter._get_help_string(a)
+            # a default is shown, or the option is required, or its help says what leaving it out means
+            assert "%(default)s" in text or a.required or "(default: " in text, (name, a.dest, text)
+        if any(a.dest == "profile" for a in options):
+            assert "RTW_PROFILE" in sub.format_help(), name
+    train_help = " ".join(commands["train"].format_help().split())
+    assert f"(default: {cli.DEFAULT_PROFILE})" in train_help and "(default: runs)" in train_help
+
+
+def test_help_runs_as_a_command():
+    done = subprocess.run([sys.executable, "-m", "rtw", "train", "--help"], capture_output=True, text=True, check=True)
+    assert "--extend" in done.stdout and "default: 0" in done.stdout
+
+
+@pytest.mark.parametrize(
+    ("argv", "expect"),
+    [
+        (["sweep", "--tasks", "moon", "--methods", "xyz"], ["invalid choice: 'moon'", "'nav'", "'offroad'", "'tiny'"]),
+        (["sweep", "--methods", "xyz"], ["invalid choice: 'xyz'", "'er'", "'rtw'"]),
+        (["sweep", "--tasks", "tiny", "--methods", "mppi"], ["no run of profile 'smoke'", "tiny, nav", "er, rr"]),
+        (["train", "--task", "moon", "--method", "er"], ["invalid choice: 'moon'", "'nav'", "'tiny'"]),
+        (["train", "--task", "tiny", "--method", "xyz"], ["invalid choice: 'xyz'", "'er'", "'schedule'"]),
+        (["train", "--task", "tiny", "--method", "er", "--seed", "-1"], ["--seed: must be an integer >= 0, got -1"]),
+        (["train", "--task", "nav", "--method", "heuristic"], ["no 'heuristic' baseline for task 'nav'"]),
+        (["sweep", "--workers", "0"], ["--workers: must be an integer >= 1"]),
+    ],
+)
+def test_bad_names_exit_non_zero_list_the_known_values_and_leave_no_folders(tmp_path, capsys, argv, expect):
+    argv = [*argv, "--out", str(tmp_path / "runs")]
+    if "--profile" not in argv:
+        argv += ["--profile", "smoke"]
+    code, _, err = run(argv, capsys)
+    assert code == 2
+    for text in expect:
+        assert text in err, (text, err)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["train", "sweep", "status"])
+def test_an_unknown_profile_lists_the_built_in_ones_and_leaves_no_folders(tmp_path, capsys, command):
+    argv = [command, "--profile", "nope", "--out", str(tmp_path / "runs")]
+    argv += ["--task", "tiny", "--method", "er"] if command == "train" else []
+    code, _, err = run(argv, capsys)
+    assert code == 2 and "unknown profile 'nope'" in err and "'smoke'" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_rtw_profile_variable_sets_the_default_profile(tmp_path):
+    env = {"RTW_PROFILE": "nope", "PATH": "/usr/bin:/bin"}
+    done = subprocess.run(
+        [sys.executable, "-m", "rtw", "status", "--out", str(tmp_path)], capture_output=True, text=True, env=env
+    )
+    assert done.returncode == 2 and "unknown profile 'nope'" in done.stderr
+
+
+def test_the_python_api_refuses_bad_jobs_before_making_folders(tmp_path):
+    for job, match in [
+        (Job("moon", "er", 0), "unknown task 'moon'; known tasks are nav, offroad, tiny"),
+        (Job("tiny", "xyz", 0), "unknown method 'xyz'; known methods are er, rr, rtw"),
+        (Job("tiny", "er", -3), "seed must be an integer >= 0, got -3"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            run_job("smoke", job, tmp_path)
+        with pytest.raises(ValueError, match=match):
+            sweep("smoke", tmp_path, only=[job], echo=lambda _: None)
+    assert list(tmp_path.iterdir()) == []
+    method_option = subcommands()[1]["train"]._option_string_actions["--method"]
+    assert set(method_option.choices) == set(METHODS) | set(CONTROLLER_METHODS)
+
+
+def test_summaries_are_strict_json_with_null_for_undefined(tmp_path, capsys):
+    summary = _job_summary(Job("tiny", "er", 0), {"summary": {"success_rate": 0.0, "time_s": float("nan")}}, 1.0)
+    assert summary["time_s"] is None
+    cli._print_json({"a": float("nan"), "b": [float("inf"), 1.5], "c": {"d": float("-inf")}})
+    assert strict_json(capsys.readouterr().out) == {"a": None, "b": [None, 1.5], "c": {"d": None}}
+    # a real run whose students never reach the goal: no traversal time
+    code, out, _ = run(
+        ["train", "--task", "tiny", "--method", "er", "--profile", "smoke", "--no-progress", "--out", str(tmp_path)],
+        capsys,
+    )
+    assert code == 0
+    line = strict_json(out.strip().splitlines()[-1])
+    assert line["success_rate"] > 0 or line["time_s"] is None
+    run_dir = tmp_path / "smoke" / "tiny" / "er" / "seed0"
+    code, out, _ = run(["evaluate", str(run_dir)], capsys)
+    assert code == 0 and "NaN" not in out and strict_json(out)["success_rate"] == line["success_rate"]
+
+
+def test_a_changed_config_is_refused_without_extend(tmp_path, capsys):
+    profile = tmp_path / "mine.toml"
+    out = tmp_path / "runs"
+    train = ["train", "--task", "tiny", "--method", "er", "--profile", str(profile), "--no-progress", "--out", str(out)]
+    profile.write_text('extends = "smoke"\n[tiny]\ntotal_timesteps = 1024\n')
+    assert run(train, capsys)[0] == 0
+    run_dir = out / "mine" / "tiny" / "er" / "seed0"
+    before = (run_dir / "eval.json").read_text()
+    profile.write_text('extends = "smoke"\n[tiny]\ntotal_timesteps = 2048\n')
+    for argv in (train, ["sweep", "--profile", str(profile), "--out", str(out), "--tasks", "tiny", "--methods", "er"]):
+        code, stdout, err = run(argv, capsys)
+        assert code == 2 and "--extend" in err and "total_timesteps 1024 -> 2048" in err, err
+        assert (run_dir / "eval.json").read_text() == before and not stdout.strip().startswith("{")
+    code, stdout, _ = run([*train, "--extend"], capsys)
+    assert code == 0
+    assert json.loads((run_dir / "eval.json").read_text())["timesteps"] == 2048
+    assert (run_dir / "eval_1024.json").read_text() == before
+    assert run(train, capsys)[0] == 0  # the same config again: its result, nothing trained
