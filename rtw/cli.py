@@ -19,25 +19,19 @@ EPILOG = (
 )
 
 
-def _seed(text: str) -> int:
-    """argparse type of ``--seed``: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
-    return value
+def _int_at_least(minimum: int):
+    """An argparse ``type``: an integer >= ``minimum`` (``--seed`` >= 0, ``--workers`` >= 1)."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text}")
+        return value
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
+    return parse
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -85,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
         choices=methods,
         help="the method, required (mppi and heuristic: controllers that do not learn)",
     )
-    t.add_argument("--seed", type=_seed, default=0, help="seed of the run (>= 0)")
+    t.add_argument("--seed", type=_int_at_least(0), default=0, help="seed of the run (>= 0)")
     profile_option(t)
     out_option(t)
     t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -100,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
     profile_option(s)
     out_option(s)
     s.add_argument(
-        "--workers", type=_positive, default=2, help="parallel runs (one per core; a local Ray cluster's CPUs)"
+        "--workers", type=_int_at_least(1), default=2, help="parallel runs (one per core; a local Ray cluster's CPUs)"
     )
     s.add_argument(
         "--backend",
