@@ -35,8 +35,10 @@ def test_builtin_profiles_load_and_cover_the_sweep():
         assert len(p.seeds) >= 5
         assert any(j.method == "mppi" for j in p.jobs())
     quick = load_profile("quick")
-    for task in ("nav", "offroad"):
-        assert quick.run_config(task, "rtw", 0).n_iterations >= 200  # the teacher needs hundreds of iterations
+    # the teacher needs ~a hundred iterations or more: nav 366, off-road 120 (5000 steps each, the
+    # student's rollout size calibrated on ER; docs/decisions.md)
+    assert quick.run_config("nav", "rtw", 0).n_iterations >= 200
+    assert quick.run_config("offroad", "rtw", 0).n_iterations >= 100
 
 
 def test_extends_lays_a_variant_over_its_base(tmp_path):

@@ -408,8 +408,9 @@ class OffroadEnv(gym.Env):
         """Start an episode on the next instance; ``options`` may name ``{"instance": i}`` of this
         env's split or give ``{"terrain": Terrain}`` (its own start, heading and goal; instance -1)."""
         super().reset(seed=seed)
-        if seed is not None:
+        if seed is not None:  # the instance stream restarts from the seed alone: no replays of earlier terrains
             self._rng = np.random.default_rng(np.random.SeedSequence([seed, self.env_index]))
+            self._cache.clear()
         self._check_open()
         options = options or {}
         if "terrain" in options:
