@@ -15,11 +15,12 @@ import tomllib
 import traceback
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+from rtw.config import check_fields, check_names, field_names
 from rtw.teacher import TeacherConfig
 from rtw.training import METHODS, EvalConfig, RunConfig, StudentConfig, train, write_json
 
@@ -27,6 +28,7 @@ PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
 PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
+SWEEP_KEYS = ("tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
 CONTROLLER_METHODS = ("mppi", "heuristic")
@@ -63,9 +65,7 @@ class Profile:
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
             raise ValueError(f"profile {name!r} has no [sweep] table")
-        unknown = set(sweep) - {"tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description"}
-        if unknown:
-            raise ValueError(f"profile {name!r}: unknown [sweep] keys {sorted(unknown)}")
+        check_names(sweep, SWEEP_KEYS, "[sweep] keys", prefix=f"profile {name!r}: ", error=ValueError)
         self.tasks: list[str] = list(sweep.get("tasks", []))
         self.methods: list[str] = list(sweep.get("methods", []))
         self.seeds: list[int] = [int(s) for s in sweep.get("seeds", [])]
@@ -86,14 +86,11 @@ class Profile:
         section = self.data.get(task)
         if not isinstance(section, dict):
             raise ValueError(f"profile {self.name!r} has no [{task}] table")
-        allowed = {f.name for f in fields(RunConfig)} - {"task", "method", "seed"}
-        unknown = set(section) - allowed
-        if unknown:
-            raise ValueError(f"profile {self.name!r}: unknown keys in [{task}]: {sorted(unknown)}")
+        where = f"profile {self.name!r}: "
+        allowed = set(field_names(RunConfig)) - {"task", "method", "seed"}
+        check_names(section, allowed, f"keys in [{task}]", prefix=where, error=ValueError)
         for sub, cls in (("student", StudentConfig), ("teacher", TeacherConfig), ("eval", EvalConfig)):
-            unknown = set(section.get(sub, {})) - {f.name for f in fields(cls)}
-            if unknown:
-                raise ValueError(f"profile {self.name!r}: unknown keys in [{task}.{sub}]: {sorted(unknown)}")
+            check_fields(cls, section.get(sub, {}), what=f"keys in [{task}.{sub}]", prefix=where, error=ValueError)
         try:
             return RunConfig(task=task, method=method, seed=seed, **section)
         except (TypeError, ValueError) as exc:
@@ -103,11 +100,8 @@ class Profile:
         """The Table III proxy's :class:`rtw.proxy.ProxyConfig` from the profile's ``[proxy]`` table."""
         from rtw.proxy import ProxyConfig
 
-        known = {f.name for f in fields(ProxyConfig)}
         table = dict(self.data.get("proxy", {}))
-        unknown = set(table) - known
-        if unknown:
-            raise ValueError(f"profile {self.name!r}: unknown keys in [proxy]: {sorted(unknown)}")
+        check_fields(ProxyConfig, table, what="keys in [proxy]", prefix=f"profile {self.name!r}: ", error=ValueError)
         env = dict(self.data.get("offroad", {}).get("env", {}))
         return ProxyConfig(**{"seed": seed, **table, "env": {**env, **table.get("env", {})}})
 

@@ -1,8 +1,8 @@
 """A tiny task whose best auxiliary weights are known, for tests and notebooks (seconds to train).
 
 A point drives along a 1-D corridor from ``x = 0`` towards a goal at ``x = L``, with the goal
-distance ``L ~ U(length_min, length_max)`` drawn per episode and observed. Action ``a in [-1, 1]``
-moves the point by ``a * max_step`` metres per step.
+distance ``L ~ U(length_min_m, length_max_m)`` drawn per episode and observed. Action ``a in [-1, 1]``
+moves the point by ``a * max_step_m`` metres per step.
 
 - primary ``goal``: ``+goal_bonus`` when ``x >= L`` (episode ends, success); timeout after
   ``max_steps`` steps;
@@ -10,8 +10,8 @@ moves the point by ``a * max_step`` metres per step.
 - auxiliary ``lure`` (harmful): ``-lure_coef * a^2`` per step, an effort penalty that lures the
   student into driving slowly.
 
-Per step the weighted reward ``w_p * progress_coef * a * max_step - w_l * lure_coef * a^2`` is
-maximised by the speed ``a* = w_p * progress_coef * max_step / (2 * w_l * lure_coef)``: the more the
+Per step the weighted reward ``w_p * progress_coef * a * max_step_m - w_l * lure_coef * a^2`` is
+maximised by the speed ``a* = w_p * progress_coef * max_step_m / (2 * w_l * lure_coef)``: the more the
 lure weighs, the slower the student drives, and the fewer episodes reach their goal in time. Success
 therefore falls smoothly as ``w_lure`` grows and rises with ``w_progress``: the best weights are
 progress high and lure low, and a working teacher must drive the lure weight below the progress one.
@@ -20,33 +20,42 @@ progress high and lure low, and a working teacher must drive the lure weight bel
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
+from rtw.config import check_fields
 from rtw.rewards import RewardSpec
 
 REWARD_SPEC = RewardSpec("goal", ("progress", "lure"))
 METRICS = ("success", "time_s", "dist_to_goal_m", "instance")
 EVAL_INSTANCES = 32
+RENAMED = {
+    "length_min": "length_min_m",
+    "length_max": "length_max_m",
+    "max_step": "max_step_m",
+    "dt": "control_dt",
+    "start_noise": "start_noise_m",
+}
+"""Former :class:`TinyConfig` field names -> their names now (rejected with a message naming the new one)."""
 
 
 @dataclass
 class TinyConfig:
-    """Parameters of the tiny corridor task (lengths in metres, time in steps of ``dt`` seconds)."""
+    """Parameters of the tiny corridor task (time in steps of ``control_dt`` seconds)."""
 
-    length_min: float = 6.0
+    length_min_m: float = 6.0
     """Shortest goal distance (m)."""
-    length_max: float = 19.0
+    length_max_m: float = 19.0
     """Longest goal distance (m)."""
-    max_step: float = 0.5
+    max_step_m: float = 0.5
     """Displacement per step at full action (m)."""
     max_steps: int = 40
     """Episode length limit (steps); a timeout truncates."""
-    dt: float = 0.1
+    control_dt: float = 0.1
     """Duration of one step (s), for the ``time_s`` metric."""
     goal_bonus: float = 10.0
     """Primary reward on reaching the goal."""
@@ -54,7 +63,7 @@ class TinyConfig:
     """Auxiliary reward per metre gained towards the goal."""
     lure_coef: float = 1.0
     """Effort penalty per step at full action (``-lure_coef * a^2``)."""
-    start_noise: float = 0.2
+    start_noise_m: float = 0.2
     """Uniform noise on the start position (m)."""
 
 
@@ -81,13 +90,13 @@ class TinyVecEnv(VecEnv):
 
     def _obs(self) -> np.ndarray:
         c = self.config
-        cols = [np.clip(self.x / c.length_max, 0, 1), self.t / c.max_steps, self.length / c.length_max]
+        cols = [np.clip(self.x / c.length_max_m, 0, 1), self.t / c.max_steps, self.length / c.length_max_m]
         return np.stack(cols, axis=1).astype(np.float32)
 
     def _start(self, idx: np.ndarray) -> None:
-        self.x[idx] = self.rng.uniform(0.0, self.config.start_noise, size=len(idx))
+        self.x[idx] = self.rng.uniform(0.0, self.config.start_noise_m, size=len(idx))
         self.t[idx] = 0
-        self.length[idx] = self.rng.uniform(self.config.length_min, self.config.length_max, size=len(idx))
+        self.length[idx] = self.rng.uniform(self.config.length_min_m, self.config.length_max_m, size=len(idx))
 
     def reset(self) -> np.ndarray:
         self._start(np.arange(self.num_envs))
@@ -104,7 +113,7 @@ class TinyVecEnv(VecEnv):
         c = self.config
         x_old = self.x.copy()
         a = self._actions[:, 0]
-        self.x = np.clip(self.x + a * c.max_step, 0.0, None)
+        self.x = np.clip(self.x + a * c.max_step_m, 0.0, None)
         self.t += 1
         at_goal = self.x >= self.length
         timeout = (self.t >= c.max_steps) & ~at_goal
@@ -126,7 +135,7 @@ class TinyVecEnv(VecEnv):
             info["is_success"] = bool(at_goal[i])
             info["metrics"] = {
                 "success": float(at_goal[i]),
-                "time_s": float(self.t[i] * c.dt),
+                "time_s": float(self.t[i] * c.control_dt),
                 "dist_to_goal_m": float(max(self.length[i] - self.x[i], 0.0)),
                 "instance": float(self.episode[i]),
             }
@@ -184,9 +193,6 @@ def make_vec(
 
     The corridor is the same for every instance, so ``split`` and ``instances`` only offset the seed.
     """
-    names = {f.name for f in fields(TinyConfig)}
-    unknown = set(overrides) - names
-    if unknown:
-        raise TypeError(f"unknown tiny-task settings {sorted(unknown)}; known: {sorted(names)}")
+    check_fields(TinyConfig, overrides, renamed=RENAMED)
     offset = 1_000_000 if split == "eval" else 0
     return TinyVecEnv(n_envs, seed + offset, TinyConfig(**overrides))
