@@ -59,7 +59,7 @@ def test_cellular_automaton_rule():
 def test_clearance_is_guaranteed_and_recorded():
     for i in range(10):
         m = maps.get_map("train", i, CFG)
-        assert m.clearance_m >= CFG.min_clearance
+        assert m.clearance_m >= CFG.min_clearance_m
         df = m.distance_field()
         lab, _ = ndimage.label(df >= m.clearance_m)
         a = maps._fine_index(m, m.start[:2])

@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from rtw import envs as registry
 from rtw.envs import maps
 from rtw.envs import navigation as nav
+from rtw.envs.navigation import lidar
 
 CFG = maps.MapConfig()
 
@@ -37,7 +38,7 @@ def brute_ranges(m: maps.NavMap, x, y, ang, rmax=5.0, step=1e-3):
 def test_lidar_wall_and_corridor_analytic():
     field = np.zeros((30, 30))
     field[:, 20] = 1  # wall across the field at x in [3.0, 3.15]
-    env = env_on(field, n_beams=73, range_max=6.0)
+    env = env_on(field, n_beams=73, range_max_m=6.0)
     env.reset()
     r = env.ranges[0]
     ang = env.beam_angles
@@ -92,10 +93,10 @@ def test_lidar_tail_traversal_equals_marching_to_the_end(monkeypatch):
     for _ in range(3):
         env.step(rng.uniform(-1, 1, (64, 2)).astype(np.float32))
     idx = np.arange(64)
-    monkeypatch.setattr(nav, "_TAIL_RAYS", 0)
+    monkeypatch.setattr(lidar, "_TAIL_RAYS", 0)
     marched = env._lidar(idx)
     for tail in (64, 4096):
-        monkeypatch.setattr(nav, "_TAIL_RAYS", tail)
+        monkeypatch.setattr(lidar, "_TAIL_RAYS", tail)
         np.testing.assert_allclose(env._lidar(idx), marched, atol=1e-9)
 
 
@@ -249,7 +250,7 @@ def test_seeding_reproduces_maps_and_trajectories():
 
 
 def test_vecenv_contract_and_timeout():
-    env = nav.make_vec(3, seed=0, split="eval", instances=[4, 5, 6, 7, 8], time_limit=1.0)
+    env = nav.make_vec(3, seed=0, split="eval", instances=[4, 5, 6, 7, 8], max_time_s=1.0)
     obs = env.reset()
     assert obs.shape == (3, 76) and obs.dtype == np.float32
     assert env.instance.tolist() == [4, 5, 6]
@@ -273,6 +274,12 @@ def test_vecenv_contract_and_timeout():
         env.env_method("fly")
     with pytest.raises(TypeError, match="unknown NavConfig field"):
         nav.make_vec(1, seed=0, warp_speed=3)
+    with pytest.raises(TypeError, match="'time_limit' is now 'max_time_s'"):
+        nav.make_vec(1, seed=0, time_limit=3.0)
+    with pytest.raises(TypeError, match="map_config: unknown MapConfig field"):
+        nav.make_vec(1, seed=0, map_config={"fill": 0.2})
+    cfg = nav.NavConfig.from_overrides(map_config={"fill_range": [0.1, 0.2]})
+    assert cfg.map_config == maps.MapConfig(fill_range=(0.1, 0.2))
     venv = registry.make("nav", 2, seed=0, split="eval", instances=[0, 1])
     assert venv.num_envs == 2 and nav.REWARD_SPEC.auxiliary == ("collision", "progress", "safety")
 

@@ -13,7 +13,7 @@ World layout (metres, x is the direction of travel)::
 
 The field spans the full width between the side walls, so the robot has to cross it. A generated map
 is kept only if start and goal are connected by a path whose centre line stays at least
-``min_clearance`` metres from every obstacle surface. A bare flood fill at the robot's radius accepts
+``min_clearance_m`` metres from every obstacle surface. A bare flood fill at the robot's radius accepts
 maps with millimetres to spare, which no learned policy crosses; the clearance makes every kept map
 feasible with a margin, and each map records its own clearance (the widest path's narrowest point)
 and BARN's difficulty metrics so results can be reported per difficulty band.
@@ -31,8 +31,9 @@ from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
+
+from rtw.gridpaths import grid_graph, trace_path
 
 SPLIT_IDS = {"train": 0, "eval": 1}
 _FINE = 3  # distance-field sub-cells per map cell (0.15 m / 3 = 0.05 m)
@@ -40,37 +41,35 @@ _FINE = 3  # distance-field sub-cells per map cell (0.15 m / 3 = 0.05 m)
 
 @dataclass(frozen=True)
 class MapConfig:
-    """Generation parameters of BARN-style maps and of the world around them.
-
-    :param field_cells: obstacle field size in cells (square), 30 in BARN.
-    :param cell_size: cell edge length (m), 0.15 in BARN.
-    :param fill_range: (low, high) initial fill fraction, drawn uniformly per map.
-    :param smooth_range: (low, high) number of smoothing passes, inclusive, drawn per map.
-    :param birth: a cell becomes occupied with at least this many occupied neighbours (of 8).
-    :param death: a cell becomes free with at most this many occupied neighbours.
-    :param min_clearance: a map is kept only if a start-goal path exists whose points all lie at least
-        this far (m) from every obstacle surface (robot centre to obstacle).
-    :param start_offset: distance (m) from the start to the field's near edge.
-    :param goal_distance: distance (m) from start to goal, straight ahead.
-    :param back_margin: free space (m) behind the start before the back wall.
-    :param goal_margin: free space (m) beyond the goal before the far wall.
-    :param max_tries: rejection-sampling attempts per map before giving up with an error.
-    :param seed: base entropy of the map streams (shared by all users of a split).
-    """
+    """Generation parameters of BARN-style maps and of the world around them."""
 
     field_cells: int = 30
-    cell_size: float = 0.15
+    """Obstacle field size in cells (square), 30 in BARN."""
+    cell_size_m: float = 0.15
+    """Cell edge length, 0.15 m in BARN."""
     fill_range: tuple[float, float] = (0.15, 0.30)
+    """(low, high) initial fill fraction of the cellular automaton, drawn uniformly per map."""
     smooth_range: tuple[int, int] = (2, 4)
+    """(low, high) number of smoothing passes, inclusive, drawn per map."""
     birth: int = 5
+    """A cell becomes occupied with at least this many occupied neighbours (of 8)."""
     death: int = 1
-    min_clearance: float = 0.30
-    start_offset: float = 2.25
-    goal_distance: float = 8.0
-    back_margin: float = 0.75
-    goal_margin: float = 0.85
+    """A cell becomes free with at most this many occupied neighbours."""
+    min_clearance_m: float = 0.30
+    """A map is kept only if a start-goal path exists whose points all lie at least this far from every
+    obstacle surface (robot centre to obstacle)."""
+    start_offset_m: float = 2.25
+    """Distance from the start to the field's near edge."""
+    goal_distance_m: float = 8.0
+    """Distance from start to goal, straight ahead."""
+    back_margin_m: float = 0.75
+    """Free space behind the start before the back wall."""
+    goal_margin_m: float = 0.85
+    """Free space beyond the goal before the far wall."""
     max_tries: int = 1000
+    """Rejection-sampling attempts per map before giving up with an error."""
     seed: int = 20250101
+    """Base entropy of the map streams (shared by all users of a split)."""
 
     def __post_init__(self) -> None:
         lo, hi = self.fill_range
@@ -78,10 +77,12 @@ class MapConfig:
             raise ValueError(f"fill_range must satisfy 0 <= low <= high < 1, got {self.fill_range}")
         if not 0 <= self.smooth_range[0] <= self.smooth_range[1]:
             raise ValueError(f"smooth_range must satisfy 0 <= low <= high, got {self.smooth_range}")
-        if self.cell_size <= 0 or self.field_cells < 1:
-            raise ValueError(f"cell_size and field_cells must be positive, got {self.cell_size}, {self.field_cells}")
-        if self.min_clearance < 0:
-            raise ValueError(f"min_clearance must be >= 0 m, got {self.min_clearance}")
+        if self.cell_size_m <= 0 or self.field_cells < 1:
+            raise ValueError(
+                f"cell_size_m and field_cells must be positive, got {self.cell_size_m}, {self.field_cells}"
+            )
+        if self.min_clearance_m < 0:
+            raise ValueError(f"min_clearance_m must be >= 0, got {self.min_clearance_m}")
 
 
 @dataclass
@@ -193,24 +194,24 @@ def cellular_automaton(rng: np.random.Generator, cfg: MapConfig) -> tuple[np.nda
 
 
 def build_world(field_occ: np.ndarray, cfg: MapConfig, split: str = "user", index: int = -1) -> NavMap:
-    """Frame a field grid (ny, nx bool, ``cfg.cell_size`` cells, x = columns = travel direction) by walls.
+    """Frame a field grid (ny, nx bool, ``cfg.cell_size_m`` cells, x = columns = travel direction) by walls.
 
     The field's lower-left corner is at (0, 0). Side walls run along the whole world; the start is
-    ``start_offset`` before the field on its centre line, facing +x; the goal is ``goal_distance``
+    ``start_offset_m`` before the field on its centre line, facing +x; the goal is ``goal_distance_m``
     ahead of the start.
     """
     field_occ = np.asarray(field_occ, dtype=bool)
     if field_occ.ndim != 2:
         raise ValueError(f"field grid must be 2-D, got shape {field_occ.shape}")
-    cs = cfg.cell_size
+    cs = cfg.cell_size_m
     fy, fx = field_occ.shape
-    pre = int(math.ceil((cfg.start_offset + cfg.back_margin) / cs - 1e-9))
-    goal_x = -cfg.start_offset + cfg.goal_distance
-    post_len = goal_x + cfg.goal_margin - fx * cs
+    pre = int(math.ceil((cfg.start_offset_m + cfg.back_margin_m) / cs - 1e-9))
+    goal_x = -cfg.start_offset_m + cfg.goal_distance_m
+    post_len = goal_x + cfg.goal_margin_m - fx * cs
     if goal_x <= fx * cs:
         raise ValueError(
             f"goal at x = {goal_x:.2f} m lies inside the {fx * cs:.2f} m long field; "
-            "increase goal_distance or shorten the field"
+            "increase goal_distance_m or shorten the field"
         )
     post = int(math.ceil(post_len / cs - 1e-9))
     nx, ny = 1 + pre + fx + post + 1, fy + 2
@@ -225,7 +226,7 @@ def build_world(field_occ: np.ndarray, cfg: MapConfig, split: str = "user", inde
         occupancy=occ,
         cell_size=cs,
         origin=(float(origin[0]), float(origin[1])),
-        start=(-cfg.start_offset, y_mid, 0.0),
+        start=(-cfg.start_offset_m, y_mid, 0.0),
         goal=(goal_x, y_mid),
         split=split,
         index=index,
@@ -274,29 +275,10 @@ def _bottleneck(df: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> float
 
 def _shortest_path(free: np.ndarray, a: tuple[int, int], b: tuple[int, int], r: float) -> np.ndarray:
     """8-connected shortest path over ``free`` sub-cells; returns (n, 2) [iy, ix] indices (empty if none)."""
-    ny, nx = free.shape
-    ids = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, wts = [], [], []
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        y0, y1 = max(0, -dy), ny - max(0, dy)
-        x0, x1 = max(0, -dx), nx - max(0, dx)
-        src = free[y0:y1, x0:x1] & free[y0 + dy : y1 + dy, x0 + dx : x1 + dx]
-        if dy and dx:  # no diagonal squeeze between two occupied sub-cells
-            src &= free[y0 + dy : y1 + dy, x0:x1] & free[y0:y1, x0 + dx : x1 + dx]
-        s = ids[y0:y1, x0:x1][src]
-        d = ids[y0 + dy : y1 + dy, x0 + dx : x1 + dx][src]
-        rows += [s, d]
-        cols += [d, s]
-        wts += [np.full(s.size, r * math.hypot(dy, dx))] * 2
-    g = coo_matrix((np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx,) * 2)
-    src_id, dst_id = ids[a], ids[b]
-    dist, pred = dijkstra(g.tocsr(), indices=src_id, return_predecessors=True)
-    if not np.isfinite(dist[dst_id]):
-        return np.zeros((0, 2), dtype=int)
-    path = [dst_id]
-    while path[-1] != src_id:
-        path.append(pred[path[-1]])
-    path = np.array(path[::-1])
+    nx = free.shape[1]
+    src_id, dst_id = a[0] * nx + a[1], b[0] * nx + b[1]
+    _, pred = dijkstra(grid_graph(free, r, cut_corners=False), indices=src_id, return_predecessors=True)
+    path = trace_path(pred, src_id, dst_id)
     return np.stack([path // nx, path % nx], axis=1)
 
 
@@ -343,7 +325,7 @@ def analyse(m: NavMap, robot_radius: float) -> NavMap:
 
 def generate(split: str, index: int, cfg: MapConfig, robot_radius: float = 0.27) -> NavMap:
     """Map ``index`` of ``split``: the first cellular-automaton draw of its seed stream whose
-    clearance is at least ``cfg.min_clearance``. Deterministic in ``(split, index, cfg)``."""
+    clearance is at least ``cfg.min_clearance_m``. Deterministic in ``(split, index, cfg)``."""
     rng = np.random.default_rng(seed_sequence(split, index, cfg))
     for attempt in range(cfg.max_tries):
         field_occ, draw = cellular_automaton(rng, cfg)
@@ -351,7 +333,7 @@ def generate(split: str, index: int, cfg: MapConfig, robot_radius: float = 0.27)
         # cheap pre-check: is there a path at the clearance at all?
         df = m.distance_field()
         a, b = _fine_index(m, m.start[:2]), _fine_index(m, m.goal)
-        lab, _ = ndimage.label(df >= cfg.min_clearance)
+        lab, _ = ndimage.label(df >= cfg.min_clearance_m)
         if lab[a] == 0 or lab[a] != lab[b]:
             continue
         analyse(m, robot_radius)
@@ -361,8 +343,8 @@ def generate(split: str, index: int, cfg: MapConfig, robot_radius: float = 0.27)
         m.forward_squares()  # the lidar's tables, built with the map (cached in it)
         return m
     raise RuntimeError(
-        f"no {split} map {index} with clearance >= {cfg.min_clearance} m in {cfg.max_tries} tries; "
-        "lower min_clearance or fill_range"
+        f"no {split} map {index} with clearance >= {cfg.min_clearance_m} m in {cfg.max_tries} tries; "
+        "lower min_clearance_m or fill_range"
     )
 
 
@@ -401,7 +383,7 @@ def load_grid(
     if transpose:
         grid = grid.T
     base = cfg or MapConfig()
-    cfg = MapConfig(**{**asdict(base), "cell_size": float(cell_size), "field_cells": int(grid.shape[1])})
+    cfg = MapConfig(**{**asdict(base), "cell_size_m": float(cell_size), "field_cells": int(grid.shape[1])})
     m = analyse(build_world(grid.astype(bool), cfg, "user", -1), robot_radius)
     m.metrics["fill"] = float(grid.mean())
     need = 0.165 if min_clearance is None else min_clearance
