@@ -30,7 +30,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from rtw.controllers import Controller  # noqa: E402
-from rtw.evaluate import evaluate_controller, summarize  # noqa: E402
+from rtw.episodes import evaluate_controller, summarize  # noqa: E402
 from rtw.mppi import make_controller  # noqa: E402
 
 
@@ -69,7 +69,7 @@ def evaluate_mppi(
     **overrides: Any,
 ) -> dict[str, Any]:
     """Play each of the first ``n_instances`` held-out instances of ``task`` once with ``controller``
-    (default: the task's MPPI) through :func:`rtw.evaluate.evaluate_controller`.
+    (default: the task's MPPI) through :func:`rtw.episodes.evaluate_controller`.
 
     :param task: ``"nav"`` or ``"offroad"``.
     :param n_instances: eval instances ``0 .. n_instances - 1``, each played once.
@@ -77,7 +77,7 @@ def evaluate_mppi(
     :param controller: any :class:`rtw.controllers.Controller`; MPPI by default.
     :param seed: env seed and controller seed.
     :param overrides: task config fields passed to ``rtw.envs.make``.
-    :returns: ``{"task", "n", "success_rate", "summary" (Table II columns, rtw.evaluate.summarize),
+    :returns: ``{"task", "n", "success_rate", "summary" (Table II columns, rtw.episodes.summarize),
         "means" (mean of every episode metric), "episodes", "wall_s", "ms_per_plan"}``.
     """
     if n_instances < 1:

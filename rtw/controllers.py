@@ -2,7 +2,7 @@
 
 A :class:`Controller` maps a batch of observations (and, for planners, the envs' privileged
 planner views) to a batch of normalized actions in the env's action space. The evaluation protocol
-(:mod:`rtw.evaluate`) calls every controller the same way on the same held-out instances.
+(:mod:`rtw.episodes`) calls every controller the same way on the same held-out instances.
 """
 
 from __future__ import annotations

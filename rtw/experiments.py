@@ -21,8 +21,9 @@ from pathlib import Path
 from typing import Any
 
 from rtw.config import check_fields, check_names, field_names
-from rtw.teacher import TeacherConfig
-from rtw.training import METHODS, EvalConfig, RunConfig, StudentConfig, train, write_json
+from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
+from rtw.runfiles import write_json
+from rtw.training import train
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
@@ -235,7 +236,7 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
     task's full held-out set of the profile (written as ``eval.json``)."""
     from rtw.controllers import StraightAtGoalController
     from rtw.envs.offroad import OffroadConfig
-    from rtw.evaluate import evaluate_controller, summarize
+    from rtw.episodes import eval_record, evaluate_controller
     from rtw.mppi import make_controller
 
     cfg = profile.run_config(job.task, "er", job.seed)
@@ -251,36 +252,26 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
         raise ValueError(f"no {job.method!r} controller for task {job.task!r}")
     # dummy (in-process) envs: planner views carry whole maps/terrains
     episodes = evaluate_controller(job.task, controller, range(cfg.eval.final_instances), cfg.env, max_envs=4)
-    result = {
-        "task": job.task,
-        "method": job.method,
-        "seed": job.seed,
-        "timesteps": 0,
-        "summary": summarize(job.task, episodes),
-        "episodes": episodes,
-        **note,
-    }
+    result = eval_record(job.task, job.method, job.seed, 0, episodes, **note)
     write_json(folder / "eval.json", result)
     return result
 
 
 def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> dict[str, Any]:
     """Run the Table III proxy with the trained off-road student of ``job.method``/``job.seed``."""
-    import io
-
-    from stable_baselines3 import PPO
-
-    from rtw.controllers import PolicyController
+    from rtw.checkpoints import load_policy
     from rtw.proxy import run_proxy
-    from rtw.training import load_checkpoint, obs_normalizer
 
     source = Job("offroad", job.method, job.seed)
     if job_state(source, out, profile.name) != "done":
         raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
-    checkpoint = load_checkpoint(source.folder(out, profile.name) / "checkpoint.pt")
-    model = PPO.load(io.BytesIO(checkpoint["student"]), device="cpu")
-    controller = PolicyController(model, obs_normalizer=obs_normalizer(None, checkpoint))
-    result = {"task": PROXY_TASK, "method": job.method, "seed": job.seed, "timesteps": int(model.num_timesteps)}
+    controller = load_policy(source.folder(out, profile.name) / "checkpoint.pt")
+    result = {
+        "task": PROXY_TASK,
+        "method": job.method,
+        "seed": job.seed,
+        "timesteps": int(controller.model.num_timesteps),
+    }
     result.update(run_proxy(controller, profile.proxy_config(seed=0)))
     write_json(folder / "eval.json", result)
     return result

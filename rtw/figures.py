@@ -616,7 +616,7 @@ def table2_display(t2: pd.DataFrame, rs: ResultSet) -> tuple[list[tuple[str, pd.
 # --- Table III proxy ----------------------------------------------------------------------------
 def table3(rs: ResultSet) -> pd.DataFrame:
     """Table III: the off-road proxy trials pooled over seeds per method, next to the paper's robot."""
-    from rtw.evaluate import summarize
+    from rtw.episodes import summarize
 
     eps = results.episode_table(rs.root, rs.profile) if len(rs.proxy) else pd.DataFrame(columns=["task", "method"])
     eps = eps[eps["task"] == "offroad_proxy"]

@@ -19,7 +19,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from rtw.controllers import Controller
-from rtw.evaluate import run_episodes, summarize
+from rtw.episodes import run_episodes, summarize
 
 
 @dataclass

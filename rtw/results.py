@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from rtw.training import portable_argv
+from rtw.runfiles import portable_argv
 
 RUN_FILES = ("config.json", "progress.csv", "eval.json", "provenance.json")
 

@@ -5,7 +5,7 @@ primary reward per step and its mean auxiliary rewards per step (raw, unweighted
 state has ``2K + 1`` entries (7 for navigation, 9 for off-road, Table I). Action: ``w in [0, 1]^K``.
 Reward: the student's primary reward.
 
-Choices the paper leaves open are explicit fields of :class:`TeacherConfig` (see
+Choices the paper leaves open are explicit fields of :class:`TeacherConfig` (in :mod:`rtw.runconfig`; see
 ``docs/decisions.md`` for why the defaults are what they are):
 
 - ``w = clip((a + 1) / 2, 0, 1)`` with the policy's initial mean ``a ~ 0`` (``w ~ 0.5``;
@@ -30,82 +30,21 @@ from __future__ import annotations
 
 import copy
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch as th
-from stable_baselines3 import PPO
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from rtw.ppo import make_ppo
+from rtw.runconfig import TEACHER_REWARDS, TeacherConfig
 from rtw.shaping import IterationStats
 from rtw.weights import WeightSource
 
-TEACHER_REWARDS = ("primary_per_step", "primary_per_episode", "success_rate")
-
-
-@dataclass
-class TeacherConfig:
-    """Hyperparameters of the RTW teacher (Table I, "Teacher")."""
-
-    learning_rate: float = 3e-4
-    """Adam step size of the teacher's PPO."""
-    n_epochs: int = 10
-    """PPO epochs per teacher update."""
-    n_steps: int = 10
-    """Teacher transitions (student iterations) per update: Table I "episodes per update"."""
-    batch_size: int | None = None
-    """Minibatch size; ``None`` = one minibatch of ``n_steps``."""
-    history: int = 1
-    """H: number of past iterations in the state (state size ``H * (2K + 1)``)."""
-    gamma: float = 0.9
-    """Teacher discount per student iteration."""
-    gae_lambda: float = 0.95
-    """GAE lambda of the teacher."""
-    log_std_init: float = -1.0
-    """Initial log std of the teacher's Gaussian action (in the [-1, 1] action space)."""
-    initial_weight: float = 0.5
-    """Mean weight of the untrained teacher, in [0, 1] (the bias of its action layer, ``a = 2 w - 1``;
-    the action layer's weights start near 0). 1.0 starts from the expert weights."""
-    net_arch: list[int] = field(default_factory=lambda: [64, 64])
-    """Hidden layers of the teacher's policy and value networks."""
-    ent_coef: float = 0.0
-    """Entropy bonus of the teacher's PPO."""
-    clip_range: float = 0.2
-    """PPO clip range."""
-    normalize_advantage: bool = False
-    """Normalise advantages per minibatch (off: the minibatch is tiny)."""
-    reward: str = "primary_per_episode"
-    """Teacher reward: one of ``TEACHER_REWARDS``."""
-    reward_scale: float = 1.0
-    """Fixed factor applied to the teacher reward (e.g. 1 / primary bonus)."""
-    reward_lag: int = 1
-    """0: credit ``w_t`` with iteration ``t``'s primary reward; 1: with iteration ``t + 1``'s."""
-    state_scale: float = 1.0
-    """Factor applied to the reward entries ``(p, r)`` of the state; the state is clipped to ±10."""
-    episode_length: int | None = None
-    """Teacher episode length in iterations; ``None`` = one continuing episode for the whole run."""
-
-    def __post_init__(self) -> None:
-        if self.reward not in TEACHER_REWARDS:
-            raise ValueError(f"teacher reward must be one of {TEACHER_REWARDS}, got {self.reward!r}")
-        if self.reward_lag not in (0, 1):
-            raise ValueError(f"teacher reward_lag must be 0 or 1, got {self.reward_lag}")
-        for name in ("n_steps", "n_epochs", "history"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"teacher {name} must be >= 1, got {getattr(self, name)}")
-        if self.batch_size is not None and not 1 <= self.batch_size <= self.n_steps:
-            raise ValueError(f"teacher batch_size must be in [1, n_steps={self.n_steps}], got {self.batch_size}")
-        if self.episode_length is not None and self.episode_length < 1:
-            raise ValueError(f"teacher episode_length must be >= 1 or None, got {self.episode_length}")
-        if not (0.0 <= self.gamma <= 1.0 and 0.0 <= self.gae_lambda <= 1.0):
-            raise ValueError("teacher gamma and gae_lambda must lie in [0, 1]")
-        if self.learning_rate <= 0:
-            raise ValueError(f"teacher learning_rate must be > 0, got {self.learning_rate}")
-        if not 0.0 <= self.initial_weight <= 1.0:
-            raise ValueError(f"teacher initial_weight must lie in [0, 1], got {self.initial_weight}")
+__all__ = ["TEACHER_REWARDS", "Teacher", "TeacherConfig", "action_to_weights"]
 
 
 class _SpacesOnly(gym.Env):
@@ -140,9 +79,11 @@ class Teacher(WeightSource):
         self.config = cfg = config or TeacherConfig()
         self.frame_size = 2 * n_aux + 1
         self.state_size = cfg.history * self.frame_size
-        self.model = PPO(
-            "MlpPolicy",
+        self.model = make_ppo(
             DummyVecEnv([lambda: _SpacesOnly(self.state_size, n_aux)]),
+            seed=seed,
+            net_arch=cfg.net_arch,
+            log_std_init=cfg.log_std_init,
             learning_rate=cfg.learning_rate,
             n_steps=cfg.n_steps,
             batch_size=cfg.batch_size or cfg.n_steps,
@@ -152,13 +93,6 @@ class Teacher(WeightSource):
             clip_range=cfg.clip_range,
             ent_coef=cfg.ent_coef,
             normalize_advantage=cfg.normalize_advantage,
-            policy_kwargs={
-                "net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
-                "log_std_init": cfg.log_std_init,
-            },
-            seed=seed,
-            device="cpu",
-            verbose=0,
         )
         self.model.set_logger(configure(None, []))
         with th.no_grad():

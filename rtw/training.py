@@ -9,21 +9,18 @@ A run folder holds ``config.json`` (resolved config), ``provenance.json``, ``pro
 per iteration), ``checkpoint.pt`` (student, weight source, env and RNG state; atomically replaced),
 ``tb/`` (TensorBoard), and at the end ``eval.json``. ``resume=True`` continues a killed run from
 its last checkpoint; on the NumPy tasks the continued run is step-for-step the uninterrupted one.
+
+This module is the loop; what it is built from lives beside it: the configs (:mod:`rtw.runconfig`,
+re-exported here), the run folder's text files (:mod:`rtw.runfiles`), the checkpoint
+(:mod:`rtw.checkpoints`) and the student's env, PPO and evaluation (:mod:`rtw.student`).
 """
 
 from __future__ import annotations
 
 import io
 import json
-import os
-import platform
-import random
-import subprocess
-import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -33,144 +30,30 @@ import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv
 
-from rtw import envs
+from rtw.checkpoints import load_checkpoint, obs_normalizer, restore, save_checkpoint
+from rtw.controllers import PolicyController
 from rtw.rewards import RewardSpec
+from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
+from rtw.runfiles import atomic_write_text, config_as_saved, provenance, write_json
 from rtw.shaping import RewardWeighting
-from rtw.teacher import Teacher, TeacherConfig
+from rtw.student import final_evaluation, make_student, make_student_env, periodic_evaluator
+from rtw.teacher import Teacher
 from rtw.weights import Fixed, Random, Schedule, WeightSource
 
-METHODS = ("er", "rr", "rtw", "schedule", "half", "primary_only")
-"""ER: expert weights; RR: uniform random each iteration; RTW: the teacher; schedule: linear
-annealing from ``schedule_start`` to ``schedule_end``; half: all weights fixed at 0.5 (a control
-separating "adaptive weights" from "auxiliary terms at half scale"); primary_only: all auxiliary
-weights 0 (the sparse primary reward alone, a control for whether shaping helps at all)."""
-
-
-@dataclass
-class StudentConfig:
-    """The student's PPO (Table I, "Student"). ``n_steps`` is SB3's rollout length per env."""
-
-    learning_rate: float = 3e-4
-    """Adam step size."""
-    n_steps: int = 256
-    """Steps per env per iteration (Table I "timesteps/iter")."""
-    batch_size: int = 64
-    """PPO minibatch size."""
-    n_epochs: int = 10
-    """PPO epochs per iteration."""
-    n_envs: int = 8
-    """Parallel environments."""
-    net_arch: list[int] = field(default_factory=lambda: [64, 64])
-    """Hidden layers of both the policy and the value network."""
-    gamma: float = 0.99
-    """Discount per control step."""
-    gae_lambda: float = 0.95
-    """GAE lambda."""
-    clip_range: float = 0.2
-    """PPO clip range."""
-    ent_coef: float = 0.0
-    """Entropy bonus."""
-    vf_coef: float = 0.5
-    """Value loss weight."""
-    max_grad_norm: float = 0.5
-    """Gradient clipping."""
-    log_std_init: float = 0.0
-    """Initial log std of the Gaussian policy."""
-    normalize_reward: bool = False
-    """Wrap the shaped reward in ``VecNormalize(norm_reward=True)`` (for +1000 goal bonuses)."""
-    normalize_obs: bool = False
-    """Normalise observations with running statistics (``VecNormalize(norm_obs=True)``); the
-    statistics are saved in the checkpoint and applied, frozen, in evaluation."""
-    vec: str = "dummy"
-    """``"dummy"`` (one process) or ``"subproc"`` (one process per env; PyBullet tasks only)."""
-
-    def __post_init__(self) -> None:
-        for name in ("n_steps", "batch_size", "n_epochs", "n_envs"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"student {name} must be >= 1, got {getattr(self, name)}")
-        if self.learning_rate <= 0:
-            raise ValueError(f"student learning_rate must be > 0, got {self.learning_rate}")
-        if self.batch_size > self.n_steps * self.n_envs:
-            raise ValueError(
-                f"student batch_size {self.batch_size} exceeds the rollout size "
-                f"n_steps * n_envs = {self.n_steps * self.n_envs}"
-            )
-        if self.vec not in ("dummy", "subproc"):
-            raise ValueError(f"student vec must be 'dummy' or 'subproc', got {self.vec!r}")
-
-
-@dataclass
-class EvalConfig:
-    """Evaluation during and after training (deterministic policy, held-out instances)."""
-
-    every_iterations: int = 10
-    """Periodic evaluation period in iterations (0 disables it)."""
-    periodic_instances: int = 20
-    """Held-out instances used by the periodic evaluation (the first ones of the eval split)."""
-    final_instances: int = 100
-    """Held-out instances of the final evaluation (``eval.json``)."""
-    max_envs: int = 100
-    """At most this many envs evaluate in parallel (PyBullet tasks: keep small)."""
-
-
-@dataclass
-class RunConfig:
-    """Everything that defines one training run (the resolved config written to ``config.json``)."""
-
-    task: str = "tiny"
-    """Task name (see :data:`rtw.envs.TASKS`)."""
-    method: str = "rtw"
-    """Weight source (see :data:`METHODS`)."""
-    seed: int = 0
-    """Seed of the student, the envs and the weight source."""
-    total_timesteps: int = 20_000
-    """Student environment steps (rounded up to whole iterations)."""
-    student: StudentConfig = field(default_factory=StudentConfig)
-    teacher: TeacherConfig = field(default_factory=TeacherConfig)
-    eval: EvalConfig = field(default_factory=EvalConfig)
-    env: dict[str, Any] = field(default_factory=dict)
-    """Overrides of the task's config dataclass for training and evaluation."""
-    schedule_start: list[float] | None = None
-    """Schedule method: first weights (default: expert weights)."""
-    schedule_end: list[float] | None = None
-    """Schedule method: final weights (default: zeros, the training wheels removed)."""
-    schedule_fraction: float = 1.0
-    """Schedule method: fraction of the run over which the weights ramp."""
-    checkpoint_every: int = 10
-    """Iterations between checkpoints."""
-    torch_threads: int = 1
-    """``torch.set_num_threads`` for this run (a sweep runs one run per core)."""
-
-    def __post_init__(self) -> None:
-        if isinstance(self.student, dict):
-            self.student = StudentConfig(**self.student)
-        if isinstance(self.teacher, dict):
-            self.teacher = TeacherConfig(**self.teacher)
-        if isinstance(self.eval, dict):
-            self.eval = EvalConfig(**self.eval)
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; known methods are {METHODS}")
-        if self.task not in envs.TASKS:
-            raise ValueError(f"unknown task {self.task!r}; known tasks are {sorted(envs.TASKS)}")
-        if self.total_timesteps < 1:
-            raise ValueError(f"total_timesteps must be >= 1, got {self.total_timesteps}")
-        if self.checkpoint_every < 1:
-            raise ValueError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
-        if not 0 < self.schedule_fraction <= 1:
-            raise ValueError(f"schedule_fraction must be in (0, 1], got {self.schedule_fraction}")
-
-    @property
-    def iteration_steps(self) -> int:
-        return self.student.n_steps * self.student.n_envs
-
-    @property
-    def n_iterations(self) -> int:
-        return -(-self.total_timesteps // self.iteration_steps)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+__all__ = [
+    "METHODS",
+    "EvalConfig",
+    "Run",
+    "RunConfig",
+    "StudentConfig",
+    "TeacherConfig",
+    "WeightCallback",
+    "extend_run",
+    "make_weight_source",
+    "train",
+]
 
 
 def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
@@ -189,114 +72,6 @@ def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
         end = np.zeros(k) if cfg.schedule_end is None else cfg.schedule_end
         return Schedule(start, end, max(1, round(cfg.schedule_fraction * cfg.n_iterations)))
     return Teacher(k, cfg.teacher, seed=cfg.seed + 1)
-
-
-def make_student_env(cfg: RunConfig) -> tuple[VecEnv, RewardWeighting, VecEnv]:
-    """``(outer, weighting, raw)``: the raw task env, ``VecMonitor`` inside the weighting wrapper,
-    and ``VecNormalize`` outside it if ``normalize_reward`` or ``normalize_obs``."""
-    extra = {"vec": cfg.student.vec} if cfg.task == "offroad" else {}
-    raw = envs.make(cfg.task, cfg.student.n_envs, cfg.seed, split="train", **cfg.env, **extra)
-    weighting = RewardWeighting(VecMonitor(raw), envs.reward_spec(cfg.task))
-    outer: VecEnv = weighting
-    if cfg.student.normalize_reward or cfg.student.normalize_obs:
-        outer = VecNormalize(
-            weighting,
-            norm_obs=cfg.student.normalize_obs,
-            norm_reward=cfg.student.normalize_reward,
-            gamma=cfg.student.gamma,
-        )
-    return outer, weighting, raw
-
-
-def make_student(cfg: RunConfig, env: VecEnv) -> PPO:
-    s = cfg.student
-    return PPO(
-        "MlpPolicy",
-        env,
-        learning_rate=s.learning_rate,
-        n_steps=s.n_steps,
-        batch_size=s.batch_size,
-        n_epochs=s.n_epochs,
-        gamma=s.gamma,
-        gae_lambda=s.gae_lambda,
-        clip_range=s.clip_range,
-        ent_coef=s.ent_coef,
-        vf_coef=s.vf_coef,
-        max_grad_norm=s.max_grad_norm,
-        policy_kwargs={
-            "net_arch": {"pi": list(s.net_arch), "vf": list(s.net_arch)},
-            "log_std_init": s.log_std_init,
-        },
-        seed=cfg.seed,
-        device="cpu",
-        verbose=0,
-    )
-
-
-# --- files ---------------------------------------------------------------------------------------
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that a crash leaves either the old or the new file."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode())
-
-
-def write_json(path: Path, obj: Any) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def config_as_saved(cfg: RunConfig) -> dict[str, Any]:
-    """``cfg`` as ``config.json`` holds it (JSON types), for comparing with a saved run."""
-    return json.loads(json.dumps(cfg.to_dict(), default=_json_default))
-
-
-def portable_argv(argv: list[str]) -> list[str]:
-    """The command line without this machine's absolute paths (``/home/me/x/runs`` -> ``<path>/runs``)."""
-    return [f"<path>/{Path(a).name}" if os.path.isabs(a) else a for a in argv]
-
-
-def provenance(cfg: RunConfig) -> dict[str, Any]:
-    """Git commit, package versions, machine and command line of this run."""
-    root = Path(__file__).resolve().parent.parent
-
-    def git(*args: str) -> str:
-        try:
-            out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10)
-            return out.stdout.strip()
-        except (OSError, subprocess.SubprocessError):
-            return ""
-
-    versions = {}
-    for pkg in ("rtw", "torch", "stable-baselines3", "gymnasium", "numpy", "pybullet", "casadi"):
-        try:
-            versions[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            versions[pkg] = None
-    return {
-        "git_commit": git("rev-parse", "HEAD"),
-        "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
-        "versions": versions,
-        "python": sys.version.split()[0],
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
-        "seed": cfg.seed,
-        "argv": portable_argv(sys.argv),
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
 
 
 # --- the callback ----------------------------------------------------------------------------------
@@ -422,12 +197,8 @@ class Run:
             model = PPO.load(io.BytesIO(checkpoint["student"]), env=env, device="cpu", force_reset=not restorable)
             source.load_state_dict(checkpoint["source"])
             self.rows = checkpoint["rows"]
-            _restore_env_state(env, weighting, raw, checkpoint)
-            _set_rng_state(checkpoint["rng"])
+            restore(env, weighting, raw, checkpoint)
         model.set_logger(configure(str(self.dir / "tb"), ["tensorboard"]))
-
-        from rtw.evaluate import periodic_evaluator  # evaluation imports training's helpers
-
         evaluator = periodic_evaluator(cfg)
         bar = None
         if self.progress_bar:
@@ -480,88 +251,7 @@ class Run:
         self, model: PPO, source: WeightSource, env: VecEnv, weighting: RewardWeighting, raw: VecEnv
     ) -> None:
         """Atomically write student, weight source, env and RNG state at an iteration boundary."""
-        buf = io.BytesIO()
-        model.save(buf)
-        monitor = weighting.venv
-        state = {
-            "format": 1,
-            "student": buf.getvalue(),
-            "source": source.state_dict(),
-            "rows": self.rows,
-            "rng": _get_rng_state(),
-            "monitor": {k: getattr(monitor, k) for k in ("episode_returns", "episode_lengths", "episode_count")},
-            "env": raw.state_dict() if hasattr(raw, "state_dict") else None,
-            "normalize": _normalize_state(env),
-            "student_cfg": asdict(self.cfg.student),
-        }
-        data = io.BytesIO()
-        th.save(state, data)
-        atomic_write_bytes(self.checkpoint_path, data.getvalue())
-
-
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """Read a checkpoint written by :meth:`Run.save_checkpoint`, or raise naming the bad file."""
-    try:
-        state = th.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # torch raises several types for truncated or foreign files
-        raise ValueError(f"checkpoint {path} is corrupt or not an rtw checkpoint ({exc})") from exc
-    if not isinstance(state, dict) or state.get("format") != 1:
-        raise ValueError(f"checkpoint {path} is not an rtw checkpoint (format 1)")
-    return state
-
-
-def _normalize_state(env: VecEnv) -> dict[str, Any] | None:
-    if isinstance(env, VecNormalize):
-        return {"ret_rms": env.ret_rms, "returns": env.returns, "obs_rms": env.obs_rms}
-    return None
-
-
-def _restore_env_state(env: VecEnv, weighting: RewardWeighting, raw: VecEnv, ckpt: dict[str, Any]) -> None:
-    monitor = weighting.venv
-    for k, v in ckpt["monitor"].items():
-        setattr(monitor, k, v)
-    if ckpt["env"] is not None and hasattr(raw, "load_state_dict"):
-        raw.load_state_dict(ckpt["env"])
-    if ckpt["normalize"] is not None and isinstance(env, VecNormalize):
-        env.ret_rms = ckpt["normalize"]["ret_rms"]
-        env.returns = ckpt["normalize"]["returns"]
-        env.obs_rms = ckpt["normalize"]["obs_rms"]
-
-
-def obs_normalizer(env: VecEnv | None, checkpoint: dict[str, Any] | None = None):
-    """A frozen observation normaliser (callable) of a run, or ``None`` if it trains on raw observations.
-
-    :param env: the live training env (its ``VecNormalize`` statistics are used as they are now).
-    :param checkpoint: a loaded checkpoint, used when no live env is given.
-    """
-    rms, clip, eps = None, 10.0, 1e-8
-    if isinstance(env, VecNormalize):
-        if not env.norm_obs:
-            return None
-        rms, clip, eps = env.obs_rms, env.clip_obs, env.epsilon
-    elif checkpoint is not None and checkpoint.get("normalize") is not None:
-        cfg = checkpoint.get("student_cfg", {})
-        if not cfg.get("normalize_obs", False):
-            return None
-        rms = checkpoint["normalize"]["obs_rms"]
-    if rms is None:
-        return None
-    mean, var = np.array(rms.mean), np.array(rms.var)
-
-    def normalize(obs: np.ndarray) -> np.ndarray:
-        return np.clip((obs - mean) / np.sqrt(var + eps), -clip, clip).astype(np.float32)
-
-    return normalize
-
-
-def _get_rng_state() -> dict[str, Any]:
-    return {"torch": th.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()}  # noqa: NPY002
-
-
-def _set_rng_state(state: dict[str, Any]) -> None:
-    th.set_rng_state(state["torch"])
-    np.random.set_state(state["numpy"])  # noqa: NPY002  (SB3 shuffles minibatches with it)
-    random.setstate(state["python"])
+        save_checkpoint(self.checkpoint_path, model, source, env, weighting, raw, self.rows, self.cfg.student)
 
 
 def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
@@ -611,8 +301,6 @@ def train(
 
     :param extend: continue a run trained for fewer steps to ``cfg.total_timesteps`` (:func:`extend_run`).
     """
-    from rtw.evaluate import final_evaluation
-
     if extend and (Path(run_dir) / "config.json").exists():
         extend_run(cfg, run_dir)
     run = Run(cfg, run_dir, progress_bar=progress_bar)
@@ -620,7 +308,7 @@ def train(
         run.check_config()
         return run
     model = run.train(resume=resume)
-    result = final_evaluation(cfg, model, run.env)
+    result = final_evaluation(cfg, PolicyController(model, obs_normalizer=obs_normalizer(run.env)))
     run.env.close()
     write_json(run.dir / "eval.json", result)
     return run

@@ -46,7 +46,7 @@ def _write_run(
         else:
             ep.update(dist_to_goal_m=0.2 if s else 3 * rng.random(), avg_speed_mps=1 + 0.3 * rng.random())
         eps.append(ep)
-    from rtw.evaluate import summarize
+    from rtw.episodes import summarize
 
     summary = summarize("offroad" if task.startswith("offroad") else task, eps)
     ev = {"task": task, "method": method, "seed": seed, "timesteps": 0 if mppi else 20_000, "summary": summary}

@@ -13,7 +13,7 @@ import pytest
 import rtw.envs
 from rtw.controllers import Controller
 from rtw.envs.terrain import Terrain
-from rtw.evaluate import evaluate_controller
+from rtw.episodes import evaluate_controller
 from rtw.mppi import (
     MPPI,
     NAV_MPPI_CONFIG,

@@ -5,7 +5,8 @@ import pandas as pd
 import pytest
 
 from rtw.experiments import load_profile
-from rtw.training import Run, RunConfig, load_checkpoint, train
+from rtw.checkpoints import load_checkpoint
+from rtw.training import Run, RunConfig, train
 
 TIME_COLUMNS = ["wall_s", "rollout_s", "cpu_s"]
 

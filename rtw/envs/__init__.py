@@ -11,11 +11,12 @@ from __future__ import annotations
 import importlib
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any
-
-from stable_baselines3.common.vec_env import VecEnv
+from typing import TYPE_CHECKING, Any
 
 from rtw.rewards import RewardSpec
+
+if TYPE_CHECKING:  # the registry itself loads no task, no Stable-Baselines3 and no torch
+    from stable_baselines3.common.vec_env import VecEnv
 
 TASKS: dict[str, str] = {
     "nav": "rtw.envs.navigation",

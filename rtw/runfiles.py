@@ -1,0 +1,95 @@
+"""The files of a run folder that are plain text: atomic writes, JSON, the saved config, provenance.
+
+Torch-free, so that reading run folders (:mod:`rtw.results`) does not load the training stack. The
+checkpoint, the one binary file, is :mod:`rtw.checkpoints`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rtw.runconfig import RunConfig
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that a crash leaves either the old or the new file."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode())
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """``obj`` as indented JSON with sorted keys (NumPy scalars and arrays as numbers and lists), atomically."""
+    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def config_as_saved(cfg: RunConfig) -> dict[str, Any]:
+    """``cfg`` as ``config.json`` holds it (JSON types), for comparing with a saved run."""
+    return json.loads(json.dumps(cfg.to_dict(), default=_json_default))
+
+
+def read_config(run_dir: str | Path) -> RunConfig:
+    """The :class:`RunConfig` saved in ``run_dir/config.json``."""
+    path = Path(run_dir) / "config.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{run_dir} holds no run (no config.json)")
+    return RunConfig(**json.loads(path.read_text()))
+
+
+def portable_argv(argv: list[str]) -> list[str]:
+    """The command line without this machine's absolute paths (``/home/me/x/runs`` -> ``<path>/runs``)."""
+    return [f"<path>/{Path(a).name}" if os.path.isabs(a) else a for a in argv]
+
+
+def provenance(cfg: RunConfig) -> dict[str, Any]:
+    """Git commit, package versions, machine and command line of this run."""
+    root = Path(__file__).resolve().parent.parent
+
+    def git(*args: str) -> str:
+        try:
+            out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10)
+            return out.stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    versions = {}
+    for pkg in ("rtw", "torch", "stable-baselines3", "gymnasium", "numpy", "pybullet", "casadi"):
+        try:
+            versions[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            versions[pkg] = None
+    return {
+        "git_commit": git("rev-parse", "HEAD"),
+        "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+        "versions": versions,
+        "python": sys.version.split()[0],
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "seed": cfg.seed,
+        "argv": portable_argv(sys.argv),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
