@@ -1,4 +1,4 @@
-"""A 2.5D kinematic bicycle model of the off-road car on a :class:`~rtw.envs.terrain.Terrain`.
+"""A 2.5D kinematic bicycle model of the off-road car on a terrain (any :class:`GriddedHeightMap`).
 
 State ``(x, y, yaw, v)``: the rear-axle ground point in the world (metres; the PyBullet base origin
 of ``racecar.urdf``), heading (rad) and signed forward speed (m/s). Input ``(steer, speed_cmd)``:
@@ -22,15 +22,37 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
 
-from rtw.envs.terrain import Terrain
-from rtw.vehicle_numpy import FIT_BOUNDS, FIT_NAMES, VehicleParams, roll_pitch_numpy, rollout_numpy, step_numpy
+from rtw.vehicle_numpy import (
+    FIT_BOUNDS,
+    FIT_NAMES,
+    HeightMap,
+    VehicleParams,
+    roll_pitch_numpy,
+    rollout_numpy,
+    step_numpy,
+)
+
+
+class GriddedHeightMap(HeightMap, Protocol):
+    """A :class:`HeightMap` that also names its grid lines and bounds (m), for CasADi's interpolant
+    (the off-road task's :class:`rtw.envs.terrain.Terrain` is one)."""
+
+    x_grid: np.ndarray
+    y_grid: np.ndarray
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
 
 __all__ = [
     "FIT_BOUNDS",
+    "GriddedHeightMap",
+    "HeightMap",
     "FIT_NAMES",
     "VehicleParams",
     "roll_pitch_numpy",
@@ -45,7 +67,7 @@ __all__ = [
 ]
 
 
-def casadi_height(terrain: Terrain) -> ca.Function:
+def casadi_height(terrain: GriddedHeightMap) -> ca.Function:
     """The terrain's bilinear surface as a CasADi function ``h(x, y)`` (clamped to the map)."""
     interp = ca.interpolant("terrain_h", "linear", [terrain.x_grid, terrain.y_grid], terrain.heights.ravel(order="F"))
     x, y = ca.SX.sym("x"), ca.SX.sym("y")
@@ -57,7 +79,7 @@ def casadi_height(terrain: Terrain) -> ca.Function:
     return ca.Function("h", [mx, my], [interp(ca.vertcat(cx, cy))])
 
 
-def casadi_model(terrain: Terrain, dt: float, wheelbase: float = VehicleParams.wheelbase) -> ca.Function:
+def casadi_model(terrain: GriddedHeightMap, dt: float, wheelbase: float = VehicleParams.wheelbase) -> ca.Function:
     """One model step in CasADi: ``F(state[4], control[2], theta[5]) -> state[4]``.
 
     ``theta`` holds the fitted parameters in :data:`FIT_NAMES` order; identical to :func:`step_numpy`.
@@ -79,7 +101,7 @@ def casadi_model(terrain: Terrain, dt: float, wheelbase: float = VehicleParams.w
     return ca.Function("vehicle_step", [st, u, th], [nxt], ["state", "control", "theta"], ["next"])
 
 
-def casadi_step(terrain: Terrain, params: VehicleParams, dt: float) -> ca.Function:
+def casadi_step(terrain: GriddedHeightMap, params: VehicleParams, dt: float) -> ca.Function:
     """The model step with fixed parameters: ``f(state[4], control[2]) -> state[4]``."""
     F = casadi_model(terrain, dt, params.wheelbase)
     st, u = ca.MX.sym("state", 4), ca.MX.sym("control", 2)
@@ -97,7 +119,7 @@ class DriveLog:
     :param dt: control period (s).
     """
 
-    terrain: Terrain
+    terrain: GriddedHeightMap
     states: np.ndarray
     controls: np.ndarray
     dt: float

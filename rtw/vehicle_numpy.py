@@ -1,16 +1,39 @@
 """The NumPy twin of the 2.5D vehicle model (CasADi-free: MPPI imports it on its hot path).
 
-See :mod:`rtw.vehicle` for the model, its CasADi version and the parameter identification.
+See :mod:`rtw.vehicle` for the model, its CasADi version and the parameter identification. The model
+drives on any :class:`HeightMap`: the off-road task's :class:`rtw.envs.terrain.Terrain` is one, but the
+model knows nothing of the envs.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
+from typing import Protocol
 
 import numpy as np
 
-from rtw.envs.terrain import Terrain
+
+class HeightMap(Protocol):
+    """What the vehicle model needs of the ground: a gridded surface ``z = h(x, y)`` (metres).
+
+    ``heights[i, j]`` is the height at ``origin + (i, j) * resolution``; :meth:`height` interpolates it
+    bilinearly (clamped to the grid) and :meth:`roll_pitch` gives the tilt of a rectangle resting on it.
+    """
+
+    heights: np.ndarray
+    origin: tuple[float, float]
+    resolution: float
+
+    def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Surface height (m) at world points ``x``, ``y`` (m)."""
+        ...
+
+    def roll_pitch(
+        self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, length: float, width: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Roll and pitch (rad) of a ``length`` x ``width`` rectangle centred at (x, y), heading ``yaw``."""
+        ...
 
 FIT_NAMES = ("tau_speed", "speed_gain", "slope_gain", "steer_gain", "understeer")
 """The identified parameters, in the order of the CasADi parameter vector."""
@@ -74,7 +97,7 @@ def _check_batch(state: np.ndarray, control: np.ndarray) -> tuple[np.ndarray, np
 
 
 def step_numpy(
-    state: np.ndarray, control: np.ndarray, terrain: Terrain, params: VehicleParams, dt: float
+    state: np.ndarray, control: np.ndarray, terrain: HeightMap, params: VehicleParams, dt: float
 ) -> np.ndarray:
     """Advance a batch of states by ``dt`` seconds; ``state`` (N, 4), ``control`` (N, 2) -> (N, 4).
 
@@ -97,7 +120,7 @@ def step_numpy(
 
 
 def rollout_numpy(
-    state0: np.ndarray, controls: np.ndarray, terrain: Terrain, params: VehicleParams, dt: float
+    state0: np.ndarray, controls: np.ndarray, terrain: HeightMap, params: VehicleParams, dt: float
 ) -> np.ndarray:
     """Roll out ``controls`` (N, T, 2) from ``state0`` (N, 4); returns states (N, T + 1, 4)."""
     controls = np.asarray(controls, dtype=np.float64)
@@ -110,7 +133,7 @@ def rollout_numpy(
     return out
 
 
-def roll_pitch_numpy(state: np.ndarray, terrain: Terrain, params: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
+def roll_pitch_numpy(state: np.ndarray, terrain: HeightMap, params: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
     """Roll and pitch (rad) of the car resting on the terrain at ``state`` (N, >= 3), from its footprint."""
     state = np.asarray(state, dtype=np.float64)
     x, y, yaw = state[:, 0], state[:, 1], state[:, 2]
@@ -123,12 +146,12 @@ def roll_pitch_numpy(state: np.ndarray, terrain: Terrain, params: VehicleParams)
 class HeightTable:
     """A terrain's bilinear surface as per-cell coefficients, for fast batched height lookups.
 
-    The same surface as :meth:`Terrain.height` (bilinear in the grid, clamped to the map edge), but one
+    The same surface as :meth:`HeightMap.height` (bilinear in the grid, clamped to the map edge), but one
     row gather of four coefficients per point instead of four gathers, in ``dtype`` (float32 by
     default: the MPPI hot path). Heights in metres, coordinates in the terrain's world frame (m).
     """
 
-    def __init__(self, terrain: Terrain, dtype: type | np.dtype = np.float32) -> None:
+    def __init__(self, terrain: HeightMap, dtype: type | np.dtype = np.float32) -> None:
         self.dtype = np.dtype(dtype)
         if self.dtype not in (np.float32, np.float64):
             raise ValueError(f"HeightTable dtype must be float32 or float64, got {self.dtype}")
