@@ -108,7 +108,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(json.dumps(result["summary"], indent=2))
         return 0
     if args.command == "collect":
-        from rtw.figures import write_data_readme
+        from rtw.report import write_data_readme
         from rtw.results import collect
 
         name = experiments.load_profile(args.profile).name  # a profile file's results folder is its stem
@@ -117,7 +117,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"collected {len(written)} files into {args.data}/")
         return 0
     if args.command == "figures":
-        from rtw.figures import make_all
+        from rtw.report import make_all
 
         made = make_all(args.data, args.figures)
         print(f"wrote {len(made)} files into {args.figures}/")

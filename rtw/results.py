@@ -13,9 +13,12 @@ of the mean over the seeds that reached it.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import math
 import shutil
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +108,78 @@ def bootstrap_ci(
         rng=np.random.default_rng(seed),
     )
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+CI_RESAMPLES = 2000
+
+
+def mean_ci(x: Sequence[float]) -> tuple[float, float]:
+    """95 % percentile-bootstrap CI of the mean of the finite values of ``x`` (NaN if < 2 values)."""
+    return bootstrap_ci(x, np.mean, n_resamples=CI_RESAMPLES)
+
+
+def wilson_ci(successes: float, n: float, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a success fraction (for single-seed runs: the episodes' spread)."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    p = successes / n
+    d = 1 + z**2 / n
+    c = (p + z**2 / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def ratio_ci(
+    num: Sequence[float], den: Sequence[float], n_resamples: int = CI_RESAMPLES, seed: int = 0
+) -> tuple[float, float, float]:
+    """``mean(num) / mean(den)`` and its 95 % bootstrap CI, resampling both groups independently."""
+    a, b = np.asarray(num, float), np.asarray(den, float)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size == 0 or b.size == 0 or b.mean() == 0:
+        return float("nan"), float("nan"), float("nan")
+    point = float(a.mean() / b.mean())
+    if a.size < 2 and b.size < 2:
+        return point, float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    ra = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(axis=1)
+    rb = b[rng.integers(0, b.size, (n_resamples, b.size))].mean(axis=1)
+    r = ra / np.where(rb == 0, np.nan, rb)
+    low, high = np.nanpercentile(r, [2.5, 97.5])
+    return point, float(low), float(high)
+
+
+def diff_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES) -> tuple[float, float, float]:
+    """``mean(a) - mean(b)`` and its 95 % bootstrap CI (independent resampling)."""
+    point = float(a.mean() - b.mean())
+    if a.size < 2 and b.size < 2:
+        return point, float("nan"), float("nan")
+    rng = np.random.default_rng(0)
+    d = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(1) - b[
+        rng.integers(0, b.size, (n_resamples, b.size))
+    ].mean(1)
+    lo, hi = np.percentile(d, [2.5, 97.5])
+    return point, float(lo), float(hi)
+
+
+def bootstrap_band(values: np.ndarray, n_resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Pointwise 95 % percentile-bootstrap band of the mean over seeds (rows); NaN with < 2 seeds."""
+    n = values.shape[0]
+    if n < 2:
+        nan = np.full(values.shape[1], np.nan)
+        return nan, nan
+    idx = np.random.default_rng(seed).integers(0, n, (n_resamples, n))
+    with np.errstate(all="ignore"), ignore_nan_warnings():
+        means = np.nanmean(values[idx], axis=1)  # (n_resamples, n_points)
+        lo, hi = np.nanpercentile(means, [2.5, 97.5], axis=0)
+    return lo, hi
+
+
+@contextlib.contextmanager
+def ignore_nan_warnings() -> Iterator[None]:
+    """Silence NumPy's RuntimeWarnings ("Mean of empty slice") for statistics over columns that may be all NaN."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
 
 
 def aggregate(final: pd.DataFrame, metrics: Sequence[str], by: Sequence[str] = ("task", "method")) -> pd.DataFrame:

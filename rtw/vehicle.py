@@ -49,6 +49,7 @@ class GriddedHeightMap(HeightMap, Protocol):
     y_min: float
     y_max: float
 
+
 __all__ = [
     "FIT_BOUNDS",
     "GriddedHeightMap",

@@ -35,6 +35,7 @@ class HeightMap(Protocol):
         """Roll and pitch (rad) of a ``length`` x ``width`` rectangle centred at (x, y), heading ``yaw``."""
         ...
 
+
 FIT_NAMES = ("tau_speed", "speed_gain", "slope_gain", "steer_gain", "understeer")
 """The identified parameters, in the order of the CasADi parameter vector."""
 FIT_BOUNDS = {

@@ -5,7 +5,7 @@ import pytest
 from rtw import envs
 from rtw.experiments import PROFILE_DIR as PROFILES_DIR
 from rtw.experiments import PROFILES, load_profile
-from rtw.figures import PAPER_TABLE1
+from rtw.report import PAPER_TABLE1
 
 
 def resolved(cfg, key):

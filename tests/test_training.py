@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rtw.experiments import load_profile
 from rtw.checkpoints import load_checkpoint
+from rtw.experiments import load_profile
 from rtw.training import Run, RunConfig, train
 
 TIME_COLUMNS = ["wall_s", "rollout_s", "cpu_s"]

@@ -1,4 +1,4 @@
-"""``rtw.figures``: every artefact is written, and every table number is the statistic of ``data/``.
+"""``rtw.report``: every artefact is written, and every table number is the statistic of ``data/``.
 
 The fixture is a synthetic result set in the layout of ``data/`` (two paper tasks, all methods, the
 off-road proxy), made with a seeded generator: it exercises every table, plot and claim without
@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rtw import figures, results
+from rtw import report, results
 
 AUX = {"nav": ("collision", "progress", "safety"), "offroad": ("progress", "speed", "stall", "tilt")}
 # final success per task x method of the fixture; RTW learns fastest, RR never reaches 80 % on nav
@@ -99,7 +99,7 @@ def made(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, list[Pat
     data = make_fixture(root / "data")
     make_fixture(root / "data", profile="smoke", seeds=(0,))  # quick must win over smoke
     out = root / "figures"
-    return data, out, figures.make_all(data, out)
+    return data, out, report.make_all(data, out)
 
 
 EXPECTED = [
@@ -129,7 +129,7 @@ def test_table2_numbers_equal_statistics_of_data(made: tuple[Path, Path, list[Pa
     final = final[final["task"].isin(["nav", "offroad"])]
     checked = 0
     for task in ("nav", "offroad"):
-        metrics = [m for m, *_ in figures.TABLE2_METRICS[task]]
+        metrics = [m for m, *_ in report.TABLE2_METRICS[task]]
         agg = results.aggregate(final[final["task"] == task], metrics)
         for _, a in agg.iterrows():
             for metric in metrics:
@@ -151,7 +151,7 @@ def test_table2_numbers_equal_statistics_of_data(made: tuple[Path, Path, list[Pa
     rtw = t2[(t2["task"] == "nav") & (t2["method"] == "rtw") & (t2["metric"] == "success_rate")].iloc[0]
     assert rtw["mean"] == pytest.approx(100 * np.mean(vals))
     assert rtw["std"] == pytest.approx(100 * np.std(vals, ddof=1))
-    assert rtw["paper_mean"] == figures.PAPER_TABLE2[("nav", "rtw")]["success_rate"][0]
+    assert rtw["paper_mean"] == report.PAPER_TABLE2[("nav", "rtw")]["success_rate"][0]
     # the Markdown shows the same mean ± std
     assert f"{rtw['mean']:.2f} ± {rtw['std']:.2f}" in (out / "table2_results.md").read_text()
 
@@ -177,7 +177,7 @@ def test_steps_to_threshold_and_table3_equal_statistics(made: tuple[Path, Path, 
 def test_claims_have_computed_verdicts(made: tuple[Path, Path, list[Path]]) -> None:
     _, out, _ = made
     cl = pd.read_csv(out / "claims.csv").set_index("claim")
-    assert set(cl["verdict"]) <= set(figures.VERDICTS)
+    assert set(cl["verdict"]) <= set(report.VERDICTS)
     # the fixture is built so that these verdicts follow: RR never reaches 80 % on nav, the off-road
     # weights follow the paper's pattern, RTW learns faster than ER
     assert cl.loc["Fig. 3 nav: RR fails to reach 80 % success", "verdict"] == "confirmed"
@@ -196,7 +196,7 @@ def test_missing_tasks_are_stated_not_fatal(tmp_path: Path) -> None:
     rng = np.random.default_rng(1)
     for seed in (0, 1):
         _write_run(tmp_path / "data" / "smoke" / "nav" / "rtw" / f"seed{seed}", "nav", "rtw", seed, rng)
-    written = figures.make_all(tmp_path / "data", tmp_path / "figs")
+    written = report.make_all(tmp_path / "data", tmp_path / "figs")
     assert {p.name for p in written} >= set(EXPECTED)
     t2 = (tmp_path / "figs" / "table2_results.md").read_text()
     assert "no offroad results yet" in t2 and "SMOKE" in t2
@@ -207,21 +207,21 @@ def test_missing_tasks_are_stated_not_fatal(tmp_path: Path) -> None:
 
 def test_no_data_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError, match="no result sets"):
-        figures.make_all(tmp_path / "nothing", tmp_path / "figs")
+        report.make_all(tmp_path / "nothing", tmp_path / "figs")
     make_fixture(tmp_path / "data", profile="smoke", seeds=(0,))
     with pytest.raises(FileNotFoundError, match="no results for profile 'quick'"):
-        figures.load(tmp_path / "data", "quick")
+        report.load(tmp_path / "data", "quick")
 
 
 def test_ratio_and_wilson_intervals() -> None:
-    point, lo, hi = figures.ratio_ci([2.0, 2.2, 1.8], [1.0, 1.1, 0.9])
+    point, lo, hi = results.ratio_ci([2.0, 2.2, 1.8], [1.0, 1.1, 0.9])
     assert point == pytest.approx(2.0) and lo < 2.0 < hi
-    lo, hi = figures.wilson_ci(5, 10)
+    lo, hi = results.wilson_ci(5, 10)
     assert lo == pytest.approx(0.2366, abs=1e-3) and hi == pytest.approx(0.7634, abs=1e-3)
 
 
 def test_table1_compares_a_profile_with_the_paper(tmp_path: Path) -> None:
-    nav, off = figures.PAPER_TABLE1["nav"], figures.PAPER_TABLE1["offroad"]
+    nav, off = report.PAPER_TABLE1["nav"], report.PAPER_TABLE1["offroad"]
 
     def section(task: str, t: dict, lr_override: float | None = None) -> str:
         lr = t["student.learning_rate"] if lr_override is None else lr_override
@@ -236,14 +236,14 @@ def test_table1_compares_a_profile_with_the_paper(tmp_path: Path) -> None:
     path = tmp_path / "paper.toml"
     sweep = '[sweep]\ntasks = ["nav", "offroad"]\nmethods = ["rtw"]\nseeds = [0]\n'
     path.write_text(sweep + section("nav", nav) + section("offroad", off, lr_override=1e-3))
-    t1, notes = figures.table1(paper_profile=path)
+    t1, notes = report.table1(paper_profile=path)
     assert notes == []
     assert t1[t1["task"] == "nav"]["matches"].all()
     off_rows = t1[t1["task"] == "offroad"].set_index("field")
     assert not off_rows.loc["student.learning_rate", "matches"]
     assert off_rows.drop("student.learning_rate")["matches"].all()
     assert off_rows.loc["teacher.state_size", "paper_profile"] == 9
-    missing, notes = figures.table1(paper_profile=tmp_path / "nope.toml")
+    missing, notes = report.table1(paper_profile=tmp_path / "nope.toml")
     assert missing["paper_profile"].isna().all() and len(notes) == 2
 
 
@@ -270,3 +270,19 @@ def test_compute_table_is_the_last_progress_row_of_each_run(made: tuple[Path, Pa
     assert row["runs"] == 12
     assert row["wall_min_median"] == pytest.approx(2.0) and row["wall_min_high"] == pytest.approx(3.0)
     assert row["wall_h_total"] == pytest.approx(4 * (1 + 2 + 3) / 60)
+
+
+def test_make_figures_reproduces_the_committed_tables(tmp_path):
+    """``make figures`` on the committed ``data/`` gives the committed ``figures/*.md`` and ``*.csv`` byte for
+    byte, apart from the timing line (``benchmarks/figures_identity.py`` compares two folders likewise)."""
+    import re
+
+    repo = Path(__file__).resolve().parent.parent
+    report.make_all(repo / "data", tmp_path / "figures")
+    timing = re.compile(rb"\bin \d+(\.\d+)? s\. Do not edit\b")
+    committed = sorted(p for p in (repo / "figures").iterdir() if p.suffix in (".md", ".csv"))
+    assert committed
+    for path in committed:
+        fresh = tmp_path / "figures" / path.name
+        assert fresh.exists(), path.name
+        assert timing.sub(b"", fresh.read_bytes()) == timing.sub(b"", path.read_bytes()), path.name

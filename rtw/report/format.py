@@ -1,0 +1,76 @@
+"""Writing tables: numbers as text, Markdown and LaTeX tables, and the three files of each table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+
+def fmt(x: float, digits: int = 2) -> str:
+    """``x`` with ``digits`` decimals, or an en dash where it is missing or not finite."""
+    return "–" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+
+
+def fmt_pm(mean: float, std: float, n: int | None = None, digits: int = 2) -> str:
+    """``mean ± std`` (``(n=1)`` appended for a single seed), or an en dash without a mean."""
+    if not np.isfinite(mean):
+        return "–"
+    txt = f"{mean:.{digits}f} ± {fmt(std, digits)}"
+    return f"{txt} (n={n})" if n is not None and n < 2 else txt
+
+
+def markdown_table(df: pd.DataFrame) -> str:
+    """A GitHub-flavoured Markdown table of ``df`` (all cells as strings)."""
+    cols = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+    for row in df.itertuples(index=False):
+        lines.append("| " + " | ".join(str(v).replace("|", "/") for v in row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _tex_escape(s: Any) -> str:
+    out = str(s)
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#")):
+        out = out.replace(a, b)
+    return out.replace("±", r"$\pm$").replace("–", "--")
+
+
+def latex_table(df: pd.DataFrame, caption: str) -> str:
+    """A booktabs LaTeX ``table`` of ``df`` with ``caption``."""
+    cols = "l" * len(df.columns)
+    lines = [
+        r"\begin{table}[tb]",
+        r"\centering",
+        rf"\caption{{{_tex_escape(caption)}}}",
+        rf"\begin{{tabular}}{{{cols}}}",
+        r"\toprule",
+        " & ".join(_tex_escape(c) for c in df.columns) + r" \\",
+        r"\midrule",
+    ]
+    lines += [" & ".join(_tex_escape(v) for v in row) + r" \\" for row in df.itertuples(index=False)]
+    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(
+    out: Path,
+    stem: str,
+    tidy: pd.DataFrame,
+    display: pd.DataFrame | list[tuple[str, pd.DataFrame]],
+    title: str,
+    label: str,
+    extra_md: str = "",
+) -> list[Path]:
+    """Write ``stem.csv`` (tidy numbers), ``stem.md`` and ``stem.tex`` (the display table(s), one per
+    ``(subtitle, table)`` pair)."""
+    parts = [("", display)] if isinstance(display, pd.DataFrame) else display
+    paths = [out / f"{stem}.csv", out / f"{stem}.md", out / f"{stem}.tex"]
+    tidy.to_csv(paths[0], index=False)
+    md = "".join((f"## {sub}\n\n" if sub else "") + markdown_table(df) + "\n" for sub, df in parts)
+    paths[1].write_text(f"# {title}\n\nData: {label}\n\n{extra_md}{md}")
+    tex = "".join(latex_table(df, f"{title}{': ' + sub if sub else ''}. Data: {label}") for sub, df in parts)
+    paths[2].write_text(tex)
+    return paths

@@ -1,0 +1,128 @@
+"""One result set of ``data/`` (a profile's committed runs) as tidy tables, and which one to show."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from rtw import results
+from rtw.report.paper import METHOD_ORDER, PAPER_TASKS
+
+PREFERRED_PROFILES = ("quick", "smoke")
+"""Result sets in the order :func:`select_profile` prefers them (then any other profile, by name)."""
+
+
+@dataclass
+class ResultSet:
+    """One profile's committed results: tidy tables and where they came from.
+
+    :param root: the data folder (e.g. ``data``).
+    :param profile: the profile folder shown (``quick``, ``smoke``, ...).
+    :param final: one row per finished run (:func:`rtw.results.final_table`), proxy tasks excluded.
+    :param progress: one row per run x iteration (:func:`rtw.results.progress_table`).
+    :param proxy: the ``offroad_proxy`` runs (may be empty).
+    :param provenance: one row per run with ``git_commit``, ``git_dirty`` and ``started``.
+    """
+
+    root: Path
+    profile: str
+    final: pd.DataFrame
+    progress: pd.DataFrame
+    proxy: pd.DataFrame
+    provenance: pd.DataFrame
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def is_smoke(self) -> bool:
+        return self.profile == "smoke"
+
+    @property
+    def tasks(self) -> list[str]:
+        """Tasks with any result, paper tasks first."""
+        present = set(self.final.get("task", [])) | set(self.progress.get("task", []))
+        return [t for t in (*PAPER_TASKS, *sorted(present - set(PAPER_TASKS))) if t in present]
+
+    def methods(self, task: str) -> list[str]:
+        present = set(self.final.loc[self.final["task"] == task, "method"]) if len(self.final) else set()
+        if len(self.progress):
+            present |= set(self.progress.loc[self.progress["task"] == task, "method"])
+        return [m for m in (*METHOD_ORDER, *sorted(present - set(METHOD_ORDER))) if m in present]
+
+    def seeds(self) -> list[int]:
+        seeds = set(self.final.get("seed", [])) | set(self.progress.get("seed", []))
+        return sorted(int(s) for s in seeds)
+
+    def label(self) -> str:
+        """One line naming the data shown: folder, profile, seeds, commit(s), dates."""
+        kind = "SMOKE profile: seconds-long runs, numbers NOT meaningful" if self.is_smoke else "profile"
+        kind = kind if self.is_smoke else f"profile {self.profile!r}"
+        seeds = ", ".join(str(s) for s in self.seeds()) or "none"
+        return f"data/{self.profile} ({kind}); seeds {seeds}; {provenance_text(self.provenance)}"
+
+
+def provenance_text(prov: pd.DataFrame) -> str:
+    """``commit abc1234 (uncommitted changes), 2026-12-13`` from a provenance table."""
+    if prov.empty:
+        return "no provenance.json"
+    commits = sorted({str(c)[:7] for c in prov["git_commit"] if c})
+    dirty = bool(prov["git_dirty"].fillna(False).astype(bool).any())
+    days = sorted({str(s)[:10] for s in prov["started"] if s})
+    day_txt = days[0] if len(days) == 1 else f"{days[0]} to {days[-1]}" if days else "date unknown"
+    return f"commit {', '.join(commits) or 'unknown'}{' (+ uncommitted changes)' if dirty else ''}; {day_txt}"
+
+
+def profiles_in(data_dir: str | Path) -> list[str]:
+    """Profile folders under ``data_dir`` that hold at least one run, in :data:`PREFERRED_PROFILES` order."""
+    root = Path(data_dir)
+    if not root.is_dir():
+        return []
+    found = [p.name for p in root.iterdir() if p.is_dir() and any(p.glob("*/*/seed*/*.json"))]
+    return [p for p in PREFERRED_PROFILES if p in found] + sorted(set(found) - set(PREFERRED_PROFILES))
+
+
+def select_profile(data_dir: str | Path, profile: str | None = None) -> str:
+    """The result set to show: ``profile`` if given, else ``quick`` if present, else ``smoke``, else any."""
+    found = profiles_in(data_dir)
+    if profile is not None:
+        if profile not in found:
+            raise FileNotFoundError(
+                f"no results for profile {profile!r} in {data_dir}/ (found: {found or 'none'}); "
+                f"refresh with `rtw collect --profile {profile} --out runs --data {data_dir}`"
+            )
+        return profile
+    if not found:
+        raise FileNotFoundError(
+            f"no result sets in {data_dir}/; train with `rtw sweep` and copy them with `rtw collect`"
+        )
+    return found[0]
+
+
+def load(data_dir: str | Path = "data", profile: str | None = None) -> ResultSet:
+    """Read one result set of ``data_dir`` (see :func:`select_profile`)."""
+    root = Path(data_dir)
+    name = select_profile(root, profile)
+    final = results.final_table(root, name)
+    progress = results.progress_table(root, name)
+    is_proxy = final["task"].astype(str).str.endswith("_proxy") if len(final) else pd.Series(dtype=bool)
+    proxy = final[is_proxy].reset_index(drop=True) if len(final) else final
+    final = final[~is_proxy].reset_index(drop=True) if len(final) else final
+    if len(progress):
+        progress = progress[~progress["task"].astype(str).str.endswith("_proxy")].reset_index(drop=True)
+    prov_rows = []
+    for folder in results.run_folders(root, name):
+        path = folder / "provenance.json"
+        if path.exists():
+            p = json.loads(path.read_text())
+            prov_rows.append(
+                {
+                    "folder": str(folder.relative_to(root)),
+                    "git_commit": p.get("git_commit", ""),
+                    "git_dirty": bool(p.get("git_dirty", False)),
+                    "started": p.get("started", ""),
+                }
+            )
+    prov = pd.DataFrame(prov_rows, columns=["folder", "git_commit", "git_dirty", "started"])
+    return ResultSet(root, name, final, progress, proxy, prov)
