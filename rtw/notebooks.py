@@ -10,23 +10,67 @@ With ``--inplace`` the executed notebooks are written back with their outputs, a
 (the repository, the interpreter prefix, the home and temporary folders) have been replaced by
 placeholders and per-cell execution timestamps dropped, so that committed notebooks carry no machine
 details. Without it they are executed and discarded (a check).
+
+Every notebook starts with the same line, ``nb = setup()`` (:func:`setup`): the profile asked for
+through ``RTW_PROFILE`` and the committed results; ``nb.results()`` is the result set it shows.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
+import pkgutil
 import re
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import rtw
+from rtw import report
 
 REPO = Path(__file__).resolve().parent.parent
 NOTEBOOK_DIR = REPO / "notebooks"
 KERNEL = "python3"
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What every notebook starts from (:func:`setup`)."""
+
+    profile: str | None
+    """``RTW_PROFILE`` (e.g. ``"smoke"`` in CI), or ``None``: show the best result set of ``data``."""
+    data: Path
+    """The committed results (``data/``)."""
+
+    @property
+    def live_profile(self) -> str:
+        """The profile of the short runs a notebook trains live: ``profile``, else ``"smoke"``."""
+        return self.profile or "smoke"
+
+    def results(self) -> report.ResultSet:
+        """The result set shown: ``profile``'s if ``data`` holds it, else the best one (quick, then smoke)."""
+        return report.load(self.data, self.profile if self.profile in report.profiles_in(self.data) else None)
+
+
+def setup(data: str | Path = REPO / "data") -> Setup:
+    """The first line of every notebook: the profile asked for through ``RTW_PROFILE`` and the data folder."""
+    return Setup(profile=os.environ.get("RTW_PROFILE"), data=Path(data))
+
+
+def package_modules() -> list[dict[str, str]]:
+    """Every module of :mod:`rtw` with the first line of its docstring (the map of notebook 00)."""
+    rows = []
+    for info in pkgutil.walk_packages(rtw.__path__, "rtw."):
+        if info.name == "rtw.__main__":  # running it is the command line
+            continue
+        doc = (importlib.import_module(info.name).__doc__ or "").strip()
+        rows.append({"module": info.name, "what it is": doc.splitlines()[0] if doc else ""})
+    return rows
 
 
 def notebook_paths(names: list[str] | None = None, folder: Path = NOTEBOOK_DIR) -> list[Path]:

@@ -1,5 +1,8 @@
-"""The student of a run: its env (task, ``VecMonitor``, reward weighting, normalisation), its PPO, and
-its deterministic evaluation on held-out instances during and after training."""
+"""The student of a run: its env, its PPO, and its evaluation during and after training.
+
+The env is the task's, ``VecMonitor`` inside the reward weighting, ``VecNormalize`` outside it when
+asked; the evaluation is deterministic, on held-out instances (:mod:`rtw.episodes`).
+"""
 
 from __future__ import annotations
 

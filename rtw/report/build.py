@@ -1,5 +1,8 @@
-"""``make figures``: every table and figure from ``data/`` into ``figures/``, the generated blocks of
-``REPRODUCTION.md``, and ``data/README.md``'s table of result sets."""
+"""``make figures``: every table and figure from ``data/``, and the generated blocks of the reports.
+
+:func:`make_all` writes ``figures/`` and rewrites the generated block of ``REPRODUCTION.md``;
+:func:`write_data_readme` rewrites ``data/README.md``'s table of result sets.
+"""
 
 from __future__ import annotations
 

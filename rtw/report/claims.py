@@ -1,5 +1,8 @@
-"""Every checked claim of the paper: our number with its confidence interval, and a verdict computed
-from the data by a stated rule (``confirmed``, ``not confirmed``, ``not testable with this data``)."""
+"""Every checked claim of the paper, with our number, its confidence interval and a computed verdict.
+
+A verdict (``confirmed``, ``not confirmed``, ``not testable with this data``) follows from the data by
+the rule stated beside it.
+"""
 
 from __future__ import annotations
 

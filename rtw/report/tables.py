@@ -1,5 +1,7 @@
-"""The tables of the paper, from a result set: Table I (settings), Table II (results), the Table III
-proxy, steps to the success threshold, the teacher ablations and the measured compute cost.
+"""The paper's tables from a result set: settings, results, proxy, thresholds, ablations, compute.
+
+Table I (settings), Table II (results), the Table III proxy, steps to the success threshold, the
+teacher ablations and the measured compute cost.
 
 Each ``<table>(...)`` returns the tidy numbers (written as CSV), each ``<table>_display(...)`` the
 table as shown (Markdown, LaTeX).
