@@ -22,7 +22,10 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor
 
+from rtw.controllers import PolicyController
 from rtw.envs import navigation as nav
+from rtw.episodes import evaluate_controller
+from rtw.ppo import make_ppo
 
 
 class _Budget(BaseCallback):
@@ -53,16 +56,8 @@ class _Budget(BaseCallback):
 
 
 def evaluate(model: PPO, overrides: dict, n_maps: int = nav.EVAL_INSTANCES) -> list[dict]:
-    """One deterministic episode on each held-out map; returns the episodes' metrics."""
-    venv = nav.make_vec(n_maps, seed=0, split="eval", instances=list(range(n_maps)), **overrides)
-    obs = venv.reset()
-    results: dict[int, dict] = {}
-    while len(results) < n_maps:
-        act, _ = model.predict(obs, deterministic=True)
-        obs, _, done, infos = venv.step(act)
-        for i in np.flatnonzero(done):
-            results.setdefault(i, infos[i]["metrics"])
-    return [results[i] for i in range(n_maps)]
+    """One deterministic episode on each held-out map (the evaluation protocol); the episodes' metrics."""
+    return evaluate_controller("nav", PolicyController(model), range(n_maps), overrides, max_envs=n_maps)
 
 
 def bands(episodes: list[dict], key: str, edges: list[float]) -> dict[str, tuple[int, float]]:
@@ -100,18 +95,15 @@ def main() -> None:
         overrides[k] = type(getattr(nav.NavConfig(), k))(v)
     venv = VecMonitor(nav.make_vec(args.n_envs, seed=args.seed, split="train", **overrides))
     net = [int(x) for x in args.net.split(",")]
-    model = PPO(
-        "MlpPolicy",
+    model = make_ppo(
         venv,
+        seed=args.seed,
+        net_arch=net,
         n_steps=args.n_steps,
         batch_size=args.batch,
         n_epochs=args.epochs,
         learning_rate=args.lr,
         gamma=args.gamma,
-        policy_kwargs={"net_arch": {"pi": net, "vf": net}},
-        seed=args.seed,
-        device="cpu",
-        verbose=0,
     )
     cb = _Budget(args.minutes * 60)
     t0 = time.time()

@@ -12,25 +12,12 @@ from pathlib import Path
 import pandas as pd
 
 from rtw import results
+from rtw.report import tables
 from rtw.report.claims import VERDICTS, claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
 from rtw.report.paper import METHOD_LABELS, METHOD_ORDER, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
 from rtw.report.resultset import ResultSet, load, profiles_in, provenance_text
-from rtw.report.tables import (
-    ablation_display,
-    ablation_table,
-    compute_display,
-    compute_table,
-    table1,
-    table1_display,
-    table2,
-    table2_display,
-    table3,
-    table3_display,
-    threshold_hits,
-    threshold_table,
-)
 
 ARTEFACTS = {
     "table1_hyperparameters": "Table I: student and teacher hyperparameters of the `paper` profile vs the paper",
@@ -60,7 +47,7 @@ def make_all(
     label = rs.label()
     written: list[Path] = []
 
-    t1, t1_notes = table1(rs.profile if rs.profile != "paper" else None)
+    t1, t1_notes = tables.table1(rs.profile if rs.profile != "paper" else None)
     note_md = "".join(f"- {n}\n" for n in t1_notes)
     note_md += "\n✓/✗: the `paper` profile matches / differs from the paper. "
     note_md += (
@@ -68,11 +55,17 @@ def make_all(
     )
     t1_label = f"paper profile (rtw/profiles/paper.toml); the data shown were produced with profile {rs.profile!r}"
     written += write_table(
-        out, "table1_hyperparameters", t1, table1_display(t1, rs.profile), "Table I: hyperparameters", t1_label, note_md
+        out,
+        "table1_hyperparameters",
+        t1,
+        tables.table1_display(t1, rs.profile),
+        "Table I: hyperparameters",
+        t1_label,
+        note_md,
     )
 
-    t2 = table2(rs)
-    disp2, missing2 = table2_display(t2, rs)
+    t2 = tables.table2(rs)
+    disp2, missing2 = tables.table2_display(t2, rs)
     t2_note = missing2 + (
         "\nMPPI is a planner with privileged map/terrain and pose (the envs' planner view); it is not trained. "
         "Success in % of held-out instances; time of successful trials; roll/pitch pooled over every step.\n\n"
@@ -81,17 +74,19 @@ def make_all(
         out, "table2_results", t2, disp2, "Table II: results (mean ± std over seeds)", label, t2_note
     )
 
-    t3 = table3(rs)
+    t3 = tables.table3(rs)
     t3_note = (
         "**Simulation proxy**, not the paper's physical experiment: a harder unseen rock-garden terrain with domain "
         "randomization. The paper's columns are the real robot (Verti-4-Wheeler, 5 trials per policy).\n\n"
     )
     if t3["n_trials"].sum() == 0:
         t3_note = f"- **no proxy results yet** (expected under data/{rs.profile}/offroad_proxy/)\n\n" + t3_note
-    written += write_table(out, "table3_proxy", t3, table3_display(t3), "Table III (simulation proxy)", label, t3_note)
+    written += write_table(
+        out, "table3_proxy", t3, tables.table3_display(t3), "Table III (simulation proxy)", label, t3_note
+    )
 
-    hits = threshold_hits(rs)
-    tt = threshold_table(rs, hits)
+    hits = tables.threshold_hits(rs)
+    tt = tables.threshold_table(rs, hits)
     disp_t = pd.DataFrame(
         {
             "Task": tt["task"],
@@ -122,8 +117,8 @@ def make_all(
         out, "nav_success_by_difficulty", bands, bands_disp, "Navigation success by map difficulty", label, band_note
     )
 
-    ab = ablation_table(data_dir, rs.profile)
-    ab_disp = ablation_display(ab) if len(ab) else pd.DataFrame()
+    ab = tables.ablation_table(data_dir, rs.profile)
+    ab_disp = tables.ablation_display(ab) if len(ab) else pd.DataFrame()
     ab_note = (
         "Teacher ablations (`rtw/profiles/ablations/`, each the base profile with one teacher setting changed), "
         "final success on the held-out instances; the difference to RTW of the same seeds, independent bootstrap CI."
@@ -133,8 +128,8 @@ def make_all(
     )
     written += write_table(out, "ablations", ab, ab_disp, "RTW teacher ablations", label, ab_note)
 
-    ct = compute_table(data_dir)
-    ct_disp = compute_display(ct) if len(ct) else pd.DataFrame()
+    ct = tables.compute_table(data_dir)
+    ct_disp = tables.compute_display(ct) if len(ct) else pd.DataFrame()
     ct_note = (
         "Per training run, from the last row of its `progress.csv` (training and periodic evaluation; final "
         "evaluation not included). Wall time with two runs sharing the 2 cores, often a third process too. "
