@@ -16,18 +16,21 @@ import tomllib
 import traceback
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from rtw.teacher import TeacherConfig
-from rtw.training import METHODS, EvalConfig, RunConfig, StudentConfig, config_as_saved, train, write_json
+from rtw.config import check_fields, check_names, field_names
+from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
+from rtw.runfiles import config_as_saved, write_json
+from rtw.training import train
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
 PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
+SWEEP_KEYS = ("tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
 CONTROLLER_METHODS = ("mppi", "heuristic")
@@ -66,9 +69,7 @@ class Profile:
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
             raise ValueError(f"profile {name!r} has no [sweep] table")
-        unknown = set(sweep) - {"tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description"}
-        if unknown:
-            raise ValueError(f"profile {name!r}: unknown [sweep] keys {sorted(unknown)}")
+        check_names(sweep, SWEEP_KEYS, "[sweep] keys", prefix=f"profile {name!r}: ", error=ValueError)
         self.tasks: list[str] = list(sweep.get("tasks", []))
         self.methods: list[str] = list(sweep.get("methods", []))
         self.seeds: list[int] = [int(s) for s in sweep.get("seeds", [])]
@@ -89,14 +90,11 @@ class Profile:
         section = self.data.get(task)
         if not isinstance(section, dict):
             raise ValueError(f"profile {self.name!r} has no [{task}] table")
-        allowed = {f.name for f in fields(RunConfig)} - {"task", "method", "seed"}
-        unknown = set(section) - allowed
-        if unknown:
-            raise ValueError(f"profile {self.name!r}: unknown keys in [{task}]: {sorted(unknown)}")
+        where = f"profile {self.name!r}: "
+        allowed = set(field_names(RunConfig)) - {"task", "method", "seed"}
+        check_names(section, allowed, f"keys in [{task}]", prefix=where, error=ValueError)
         for sub, cls in (("student", StudentConfig), ("teacher", TeacherConfig), ("eval", EvalConfig)):
-            unknown = set(section.get(sub, {})) - {f.name for f in fields(cls)}
-            if unknown:
-                raise ValueError(f"profile {self.name!r}: unknown keys in [{task}.{sub}]: {sorted(unknown)}")
+            check_fields(cls, section.get(sub, {}), what=f"keys in [{task}.{sub}]", prefix=where, error=ValueError)
         try:
             return RunConfig(task=task, method=method, seed=seed, **section)
         except (TypeError, ValueError) as exc:
@@ -106,11 +104,8 @@ class Profile:
         """The Table III proxy's :class:`rtw.proxy.ProxyConfig` from the profile's ``[proxy]`` table."""
         from rtw.proxy import ProxyConfig
 
-        known = {f.name for f in fields(ProxyConfig)}
         table = dict(self.data.get("proxy", {}))
-        unknown = set(table) - known
-        if unknown:
-            raise ValueError(f"profile {self.name!r}: unknown keys in [proxy]: {sorted(unknown)}")
+        check_fields(ProxyConfig, table, what="keys in [proxy]", prefix=f"profile {self.name!r}: ", error=ValueError)
         env = dict(self.data.get("offroad", {}).get("env", {}))
         return ProxyConfig(**{"seed": seed, **table, "env": {**env, **table.get("env", {})}})
 
@@ -310,7 +305,7 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
     task's full held-out set of the profile (written as ``eval.json``)."""
     from rtw.controllers import StraightAtGoalController
     from rtw.envs.offroad import OffroadConfig
-    from rtw.evaluate import evaluate_controller, summarize
+    from rtw.episodes import eval_record, evaluate_controller
     from rtw.mppi import make_controller
 
     cfg = profile.run_config(job.task, "er", job.seed)
@@ -340,36 +335,26 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
         episodes = by_speed[best]
     else:
         episodes = evaluate_controller(job.task, controller, instances, cfg.env, max_envs=4)
-    result = {
-        "task": job.task,
-        "method": job.method,
-        "seed": job.seed,
-        "timesteps": 0,
-        "summary": summarize(job.task, episodes),
-        "episodes": episodes,
-        **note,
-    }
+    result = eval_record(job.task, job.method, job.seed, 0, episodes, **note)
     write_json(folder / "eval.json", result)
     return result
 
 
 def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> dict[str, Any]:
     """Run the Table III proxy with the trained off-road student of ``job.method``/``job.seed``."""
-    import io
-
-    from stable_baselines3 import PPO
-
-    from rtw.controllers import PolicyController
+    from rtw.checkpoints import load_policy
     from rtw.proxy import run_proxy
-    from rtw.training import load_checkpoint, obs_normalizer
 
     source = Job("offroad", job.method, job.seed)
     if job_state(source, out, profile.name) != "done":
         raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
-    checkpoint = load_checkpoint(source.folder(out, profile.name) / "checkpoint.pt")
-    model = PPO.load(io.BytesIO(checkpoint["student"]), device="cpu")
-    controller = PolicyController(model, obs_normalizer=obs_normalizer(None, checkpoint))
-    result = {"task": PROXY_TASK, "method": job.method, "seed": job.seed, "timesteps": int(model.num_timesteps)}
+    controller = load_policy(source.folder(out, profile.name) / "checkpoint.pt")
+    result = {
+        "task": PROXY_TASK,
+        "method": job.method,
+        "seed": job.seed,
+        "timesteps": int(controller.model.num_timesteps),
+    }
     result.update(run_proxy(controller, profile.proxy_config(seed=0)))
     write_json(folder / "eval.json", result)
     return result

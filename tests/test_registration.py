@@ -77,7 +77,7 @@ def test_nav_kwargs_change_the_spaces_and_an_episode_reports_reward_terms():
 
 
 def test_tiny_episode_ends_on_the_goal_with_its_own_last_observation():
-    env = gym.make("rtw/TinyCorridor-v0", length_min=1.0, length_max=1.0, start_noise=0.0)
+    env = gym.make("rtw/TinyCorridor-v0", length_min_m=1.0, length_max_m=1.0, start_noise_m=0.0)
     obs0, _ = env.reset(seed=0)
     total, steps = 0.0, 0
     while True:
@@ -86,7 +86,7 @@ def test_tiny_episode_ends_on_the_goal_with_its_own_last_observation():
         if terminated or truncated:
             break
     assert terminated and not truncated and info["is_success"] and steps == 2
-    assert obs[0] == pytest.approx(1.0 / 1.0) and obs[1] == pytest.approx(2 / 40)  # x / length_max, t / max_steps
+    assert obs[0] == pytest.approx(1.0 / 1.0) and obs[1] == pytest.approx(2 / 40)  # x / length_max_m, t / max_steps
     assert total == pytest.approx(10.0 + 1.0 - 2.0)  # goal bonus + 1 m progress - lure a^2 twice
     np.testing.assert_array_equal(env.reset(seed=0)[0], obs0)  # seeded resets repeat
 
