@@ -106,15 +106,15 @@ def offroad_calibration(data: str | Path, profile: str = "quick") -> dict[str, A
         out["er_success_per_seed"] = [float(v) for v in er[terrains].mean(axis=1)]
         out["er_minus_heuristic"] = margin
         out["er_minus_heuristic_ci95"] = [lo, hi]
-        out["targets"]["er_margin"] = _verdict(margin, f">= +{ER_MARGIN:.0%}", margin >= ER_MARGIN)
+        out["targets"]["er_margin"] = _verdict(margin, f">= +{100 * ER_MARGIN:.0f} points", margin >= ER_MARGIN)
     else:
-        out["targets"]["er_margin"] = _verdict(None, f">= +{ER_MARGIN:.0%}", False)
+        out["targets"]["er_margin"] = _verdict(None, f">= +{100 * ER_MARGIN:.0f} points", False)
 
     conv = convergence(progress) if len(progress) else {"n_seeds": 0}
     out["er_convergence"] = conv
     d = conv.get("difference")
     out["targets"]["er_converged"] = _verdict(
-        d, f"|diff| <= {CONVERGED_MAX:.0%}", d is not None and abs(d) <= CONVERGED_MAX
+        d, f"within ±{100 * CONVERGED_MAX:.0f} points", d is not None and abs(d) <= CONVERGED_MAX
     )
 
     learners = progress[~progress["method"].isin(["heuristic", "mppi"])] if len(progress) else progress

@@ -15,6 +15,7 @@ from rtw import results
 from rtw.report import tables
 from rtw.report.claims import VERDICTS, claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
+from rtw.report.offroad import write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, METHOD_ORDER, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
 from rtw.report.resultset import ResultSet, load, profiles_in, provenance_text
@@ -30,6 +31,8 @@ ARTEFACTS = {
     "nav_success_by_difficulty": "Navigation success per map-difficulty band (clearance, tortuosity)",
     "ablations": "RTW teacher ablations (one teacher setting changed each) beside RTW and ER of the same seeds",
     "compute_cost": "Measured wall-clock and CPU time per training run, per result set and task",
+    "offroad_calibration": "Off-road task calibration: heuristic, MPPI and ER against their targets (issue 13)",
+    "table2_offroad_v1": "Table II, off-road half, of the first off-road task (hills_v1, data/offroad_v1)",
 }
 
 
@@ -137,6 +140,7 @@ def make_all(
     )
     written += write_table(out, "compute_cost", ct, ct_disp, "Compute cost measured here", "data/", ct_note)
 
+    written += write_offroad_tables(data_dir, out, rs.profile)
     written += save_figure(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += save_figure(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
 

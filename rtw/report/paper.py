@@ -160,7 +160,7 @@ METHOD_LABELS = {
     "schedule": "Schedule",
     "half": "Half (w=0.5)",
     "primary_only": "Primary only (w=0)",
-    "heuristic": "Straight at goal, 3 m/s (no learning)",
+    "heuristic": "Straight at goal, best fixed speed (no learning)",
 }
 
 
