@@ -121,6 +121,25 @@ def test_every_artefact_exists_and_is_not_empty(made: tuple[Path, Path, list[Pat
     assert (out / "fig4_weight_evolution.pdf").read_bytes()[:4] == b"%PDF"
 
 
+def test_make_all_twice_gives_the_same_bytes(made: tuple[Path, Path, list[Path]], tmp_path: Path) -> None:
+    """Issue 16 item 8: ``make figures`` on a clean tree leaves it clean, so every artefact (tables, README,
+    PNG and PDF) depends on the data only: no run time, date, software version or absolute path."""
+    data, out, _ = made
+    again = tmp_path / "again"
+    report.make_all(data, again)
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(p.name for p in again.iterdir())
+    differing = [n for n in names if (out / n).read_bytes() != (again / n).read_bytes()]
+    assert not differing, differing
+    for name in names:
+        raw = (out / name).read_bytes()
+        assert str(data.parent).encode() not in raw, f"{name} records an absolute path"
+        if name.endswith(".png"):
+            assert b"Software" not in raw and b"matplotlib" not in raw.lower(), name
+        if name.endswith(".pdf"):
+            assert b"CreationDate" not in raw and b"Producer" not in raw, name
+
+
 def test_table2_numbers_equal_statistics_of_data(made: tuple[Path, Path, list[Path]]) -> None:
     data, out, _ = made
     t2 = pd.read_csv(out / "table2_results.csv")
@@ -274,15 +293,12 @@ def test_compute_table_is_the_last_progress_row_of_each_run(made: tuple[Path, Pa
 
 def test_make_figures_reproduces_the_committed_tables(tmp_path):
     """``make figures`` on the committed ``data/`` gives the committed ``figures/*.md`` and ``*.csv`` byte for
-    byte, apart from the timing line (``benchmarks/figures_identity.py`` compares two folders likewise)."""
-    import re
-
+    byte (``benchmarks/figures_identity.py`` compares two folders likewise)."""
     repo = Path(__file__).resolve().parent.parent
     report.make_all(repo / "data", tmp_path / "figures")
-    timing = re.compile(rb"\bin \d+(\.\d+)? s\. Do not edit\b")
     committed = sorted(p for p in (repo / "figures").iterdir() if p.suffix in (".md", ".csv"))
     assert committed
     for path in committed:
         fresh = tmp_path / "figures" / path.name
         assert fresh.exists(), path.name
-        assert timing.sub(b"", fresh.read_bytes()) == timing.sub(b"", path.read_bytes()), path.name
+        assert fresh.read_bytes() == path.read_bytes(), path.name

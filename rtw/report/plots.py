@@ -9,10 +9,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas), safe to import in notebooks
+from matplotlib.ticker import FuncFormatter
 
 from rtw.report.paper import METHOD_COLORS, METHOD_LABELS, PAPER_TASKS, TASK_LABELS, THRESHOLDS
 from rtw.report.resultset import ResultSet
-from rtw.results import bootstrap_band, ignore_nan_warnings, mean_ci
+from rtw.results import bootstrap_band, ignore_nan_warnings
 
 
 def seed_curves(prog: pd.DataFrame, column: str) -> tuple[np.ndarray, np.ndarray]:
@@ -32,10 +33,16 @@ def seed_curves(prog: pd.DataFrame, column: str) -> tuple[np.ndarray, np.ndarray
     return grid, np.vstack(rows)
 
 
+PNG_METADATA: dict[str, str | None] = {"Software": None}
+"""PNG text chunks: none (matplotlib writes its version by default), so the bytes depend on the data only."""
+PDF_METADATA: dict[str, str | None] = {"CreationDate": None, "Creator": None, "Producer": None}
+"""PDF info: no creation date and no software version, so ``make figures`` twice gives the same bytes."""
+
+
 def to_png(fig: Figure, dpi: int = 110) -> bytes:
     """The PNG bytes of ``fig`` (notebooks show them with ``IPython.display.Image``)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, metadata=PNG_METADATA)
     return buf.getvalue()
 
 
@@ -46,32 +53,87 @@ def _panel_note(ax: Axes, text: str) -> None:
 
 
 def _plot_tasks(rs: ResultSet) -> list[str]:
+    """Panel order of Fig. 3 and Fig. 4: navigation, off-road, then any other task."""
     return list(PAPER_TASKS) + [t for t in rs.tasks if t not in PAPER_TASKS]
+
+
+def steps_axis(ax: Axes, max_steps: float) -> None:
+    """Label the x axis "environment steps (millions)" or "(thousands)" with plain tick numbers, so that no
+    ``1e6`` offset text stands in for the unit."""
+    scale, unit = (1e6, "millions") if max_steps >= 1e6 else (1e3, "thousands")
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x / scale:g}"))
+    ax.set_xlabel(f"environment steps ({unit})")
+
+
+def _style(ax: Axes) -> None:
+    ax.grid(True, color="0.9", lw=0.6)
+    ax.set_axisbelow(True)
+    ax.tick_params(labelsize=9)
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+
+
+def _seed_range(counts: list[int]) -> str:
+    if not counts:
+        return ""
+    lo, hi = min(counts), max(counts)
+    return f"{lo} seed{'s' if lo > 1 else ''}" if lo == hi else f"{lo}–{hi} seeds"
 
 
 def save_figure(fig: Figure, out: Path, stem: str, label: str) -> list[Path]:
     fig.text(0.005, 0.005, f"Data: {label}", fontsize=6.5, color="0.3", ha="left", va="bottom", wrap=True)
     paths = [out / f"{stem}.png", out / f"{stem}.pdf"]
-    fig.savefig(paths[0], dpi=130)
-    fig.savefig(paths[1], metadata={"CreationDate": None})
+    fig.savefig(paths[0], dpi=130, metadata=PNG_METADATA)
+    fig.savefig(paths[1], metadata=PDF_METADATA)
     return paths
 
 
-def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame) -> Figure:
-    """Fig. 3: held-out success rate vs training steps per task; mean over seeds, bootstrap band,
-    MPPI as a horizontal line, steps-to-threshold markers (mean and CI over the seeds that reached it)."""
+def _shared_legend(fig: Figure, axes: list[Axes]) -> None:
+    """One legend for the figure, below the panels (it covers no line), one entry per label."""
+    entries: dict[str, object] = {}
+    for ax in axes:
+        for handle, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(lab, handle)
+    if entries:
+        ncol = min(len(entries), 4)
+        fig.legend(
+            list(entries.values()),
+            list(entries),
+            loc="lower center",
+            bbox_to_anchor=(0.5, 0.035),
+            ncol=ncol,
+            fontsize=9,
+            frameon=False,
+        )
+
+
+def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Figure:
+    """Fig. 3: held-out success rate vs environment steps per task; mean over seeds with a 95 % bootstrap band
+    (:func:`rtw.results.bootstrap_band`), MPPI and the heuristic as horizontal levels, the success threshold
+    dotted; one legend below the panels.
+
+    The steps to the threshold are not drawn (on off-road every method reaches 20 % within the first few
+    iterations, so markers pile up on one spot): they are in ``steps_to_threshold.*``. ``hits`` is accepted
+    for callers of the earlier signature and not used.
+    """
+    del hits
     tasks = _plot_tasks(rs)
-    fig = Figure(figsize=(4.6 * len(tasks), 3.8))
+    fig = Figure(figsize=(4.8 * len(tasks), 4.6))
     axes = fig.subplots(1, len(tasks), squeeze=False)
+    thresholds: list[str] = []
     for ax, task in zip(axes[0], tasks, strict=True):
-        ax.set_title(TASK_LABELS.get(task, task), fontsize=10)
+        title = TASK_LABELS.get(task, task)
         prog = rs.progress[rs.progress["task"] == task] if len(rs.progress) else rs.progress
         has_curve = len(prog) and "eval_success_rate" in prog and prog["eval_success_rate"].notna().any()
         fin = rs.final[rs.final["task"] == task] if len(rs.final) else rs.final
         if not has_curve and fin.empty:
+            ax.set_title(title, fontsize=11)
             _panel_note(ax, f"no {task} results yet")
             continue
+        _style(ax)
         thr = THRESHOLDS.get(task, 0.5)
+        seeds: list[int] = []
+        max_steps = 0.0
         for method in rs.methods(task):
             color = METHOD_COLORS.get(method, None)
             name = METHOD_LABELS.get(method, method)
@@ -79,7 +141,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame) -> Figure:
                 s = fin.loc[fin["method"] == method, "success_rate"].to_numpy(float)
                 if s.size:
                     label = f"{name} (planner)" if method == "mppi" else name
-                    ax.axhline(100 * s.mean(), color=color, ls="--" if method == "mppi" else ":", lw=1.2, label=label)
+                    ax.axhline(100 * s.mean(), color=color, ls="--" if method == "mppi" else ":", lw=1.4, label=label)
                 continue
             if not has_curve:
                 continue
@@ -89,23 +151,28 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame) -> Figure:
             with ignore_nan_warnings():
                 mean = np.nanmean(vals, axis=0)
             lo, hi = bootstrap_band(vals)
-            ax.plot(grid, 100 * mean, color=color, lw=1.6, label=f"{name} ({vals.shape[0]} seeds)")
+            seeds.append(vals.shape[0])
+            max_steps = max(max_steps, float(grid.max()))
+            ax.plot(grid, 100 * mean, color=color, lw=1.6, label=name)
             if np.isfinite(lo).any():
-                ax.fill_between(grid, 100 * lo, 100 * hi, color=color, alpha=0.18, lw=0)
-            h = hits[(hits["task"] == task) & (hits["method"] == method)] if len(hits) else hits
-            s = h["steps"].to_numpy(float) if len(h) else np.array([])
-            ok = s[np.isfinite(s)]
-            if ok.size:
-                lo_s, hi_s = mean_ci(ok)
-                err = None if not np.isfinite(lo_s) else [[ok.mean() - lo_s], [hi_s - ok.mean()]]
-                ax.errorbar([ok.mean()], [100 * thr], xerr=err, fmt="v", color=color, ms=7, capsize=3, zorder=5)
-        ax.axhline(100 * thr, color="0.5", lw=0.8, ls=":", label=f"threshold {100 * thr:.0f} %")
-        ax.set_xlabel("training steps")
-        ax.set_ylabel("held-out success rate (%)")
+                ax.fill_between(grid, 100 * lo, 100 * hi, color=color, alpha=0.15, lw=0)
+        ax.axhline(100 * thr, color="0.45", lw=0.9, ls=(0, (1, 2)), label="success threshold")
+        thresholds.append(f"{100 * thr:.0f} % {'navigation' if task == 'nav' else task}")
+        ax.set_title(f"{title} ({_seed_range(seeds)})" if seeds else title, fontsize=11)
+        if max_steps > 0:
+            steps_axis(ax, max_steps)
+            ax.set_xlim(0, max_steps)
+        else:
+            ax.set_xlabel("environment steps")
+        ax.set_ylabel("held-out success rate (%)", fontsize=10)
         ax.set_ylim(-3, 103)
-        ax.legend(fontsize=7, loc="best")
-    fig.suptitle("Fig. 3: learning curves (mean over seeds, 95 % bootstrap band; ▼ steps to threshold)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
+    _shared_legend(fig, list(axes[0]))
+    fig.suptitle(
+        "Fig. 3: learning curves, mean over seeds with 95 % bootstrap CI; "
+        f"success threshold {', '.join(thresholds)} (steps to it: steps_to_threshold.md)",
+        fontsize=10,
+    )
+    fig.tight_layout(rect=(0, 0.13, 1, 0.95))
     return fig
 
 
@@ -118,39 +185,64 @@ WEIGHT_SMOOTHING = 30
 
 
 def plot_weight_evolution(rs: ResultSet) -> Figure:
-    """Fig. 4: RTW's auxiliary weights vs training steps per task, mean ± std over seeds."""
-    tasks = ["offroad", "nav"] + [t for t in rs.tasks if t not in PAPER_TASKS]
-    fig = Figure(figsize=(4.6 * len(tasks), 3.8))
+    """Fig. 4: RTW's auxiliary weights vs environment steps per task (panels in Fig. 3's order), mean over
+    seeds with a 95 % bootstrap CI (:func:`rtw.results.bootstrap_band`, as Fig. 3), both smoothed with a
+    centred running mean; a dashed line at the expert's weight w = 1."""
+    tasks = _plot_tasks(rs)
+    fig = Figure(figsize=(4.8 * len(tasks), 4.6))
     axes = fig.subplots(1, len(tasks), squeeze=False)
     for ax, task in zip(axes[0], tasks, strict=True):
-        ax.set_title(f"{TASK_LABELS.get(task, task)}: RTW weights", fontsize=10)
+        title = f"{TASK_LABELS.get(task, task)}: RTW weights"
         prog = rs.progress
         prog = prog[(prog["task"] == task) & (prog["method"] == "rtw")] if len(prog) else prog
         if prog.empty:
+            ax.set_title(title, fontsize=11)
             _panel_note(ax, f"no {task} RTW results yet")
             continue
-        cols = [c for c in weight_columns(prog)]
+        _style(ax)
         n_seeds = prog["seed"].nunique()
-        for i, col in enumerate(cols):
+        ax.set_title(f"{title} ({_seed_range([n_seeds])})", fontsize=11)
+        ax.axhline(1.0, color="0.2", lw=1.1, ls="--", label="expert's weight (w = 1)")
+        max_steps = 0.0
+        for i, col in enumerate(weight_columns(prog)):
             grid, vals = seed_curves(prog, col)
+            if grid.size == 0:
+                continue
+            max_steps = max(max_steps, float(grid.max()))
             with ignore_nan_warnings():
-                mean, std = np.nanmean(vals, axis=0), np.nanstd(vals, axis=0, ddof=1 if n_seeds > 1 else 0)
+                mean = np.nanmean(vals, axis=0)
+            lo, hi = bootstrap_band(vals)
             # the sampled weights jitter with the teacher's exploration: show a centred running mean
             window = max(1, len(grid) // WEIGHT_SMOOTHING)
-            mean = pd.Series(mean).rolling(window, center=True, min_periods=1).mean().to_numpy()
-            std = pd.Series(std).rolling(window, center=True, min_periods=1).mean().to_numpy()
+
+            def smooth(v: np.ndarray, w: int = window) -> np.ndarray:
+                return pd.Series(v).rolling(w, center=True, min_periods=1).mean().to_numpy()
+
             color = f"C{i}"
-            ax.plot(grid, mean, color=color, lw=1.6, label=col.removeprefix("w_"))
-            if n_seeds > 1:
-                ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.18, lw=0)
-        ax.set_xlabel("training steps")
-        ax.set_ylabel("weight w")
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=7, title=f"{n_seeds} seeds, ± std", title_fontsize=7)
+            ax.plot(grid, smooth(mean), color=color, lw=1.6, label=col.removeprefix("w_"))
+            if np.isfinite(lo).any():
+                ax.fill_between(grid, smooth(lo), smooth(hi), color=color, alpha=0.15, lw=0)
+        if max_steps > 0:
+            steps_axis(ax, max_steps)
+            ax.set_xlim(0, max_steps)
+        else:
+            ax.set_xlabel("environment steps")
+        ax.set_ylabel("auxiliary reward weight w", fontsize=10)
+        ax.set_ylim(-0.02, 1.08)
+        handles, labels = ax.get_legend_handles_labels()
+        ax.legend(
+            handles,
+            labels,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.2),
+            ncol=min(len(labels), 3),
+            fontsize=9,
+            frameon=False,
+        )
     fig.suptitle(
-        "Fig. 4: auxiliary reward weights chosen by the RTW teacher "
+        "Fig. 4: auxiliary reward weights chosen by the RTW teacher, mean over seeds with 95 % bootstrap CI "
         f"(running mean over 1/{WEIGHT_SMOOTHING} of training)",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.04, 1, 0.95))
     return fig
