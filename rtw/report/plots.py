@@ -168,11 +168,11 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
         ax.set_ylim(-3, 103)
     _shared_legend(fig, list(axes[0]))
     fig.suptitle(
-        "Fig. 3: learning curves, mean over seeds with 95 % bootstrap CI; "
+        "Fig. 3: learning curves, mean over seeds with 95 % bootstrap CI\n"
         f"success threshold {', '.join(thresholds)} (steps to it: steps_to_threshold.md)",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.13, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.13, 1, 0.93))
     return fig
 
 
@@ -240,9 +240,9 @@ def plot_weight_evolution(rs: ResultSet) -> Figure:
             frameon=False,
         )
     fig.suptitle(
-        "Fig. 4: auxiliary reward weights chosen by the RTW teacher, mean over seeds with 95 % bootstrap CI "
+        "Fig. 4: auxiliary reward weights chosen by the RTW teacher, mean over seeds with 95 % bootstrap CI\n"
         f"(running mean over 1/{WEIGHT_SMOOTHING} of training)",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.04, 1, 0.93))
     return fig
