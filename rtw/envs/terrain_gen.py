@@ -252,20 +252,26 @@ def _pad_and_rim(
     return z
 
 
+def _layout(cfg: TerrainConfig, rng: np.random.Generator) -> tuple[np.ndarray, float, np.ndarray, float]:
+    """A point within ``start_radius_m`` of the centre, the start-goal distance, the unit vector from
+    start to goal and the start yaw (rad), drawn in this order (both generators' first draws)."""
+    r0 = cfg.start_radius_m * np.sqrt(rng.uniform())
+    a0 = rng.uniform(-np.pi, np.pi)
+    point = np.array([r0 * np.cos(a0), r0 * np.sin(a0)])
+    dist = rng.uniform(*cfg.goal_distance_m)
+    to_goal = rng.uniform(-np.pi, np.pi)
+    yaw = to_goal + np.deg2rad(rng.uniform(-1, 1) * cfg.start_heading_noise_deg)
+    return point, dist, np.array([np.cos(to_goal), np.sin(to_goal)]), yaw
+
+
 def _rock_fields(cfg: TerrainConfig, rng: np.random.Generator):
     """Heights, start, goal and start yaw of a ``"rock_fields"`` terrain (see the module docstring)."""
     res, d = cfg.resolution_m, cfg.difficulty
     n, X, Y = _grid(cfg)
 
     # Layout: start and goal on opposite sides of a midpoint near the centre.
-    r0 = cfg.start_radius_m * np.sqrt(rng.uniform())
-    a0 = rng.uniform(-np.pi, np.pi)
-    mid = np.array([r0 * np.cos(a0), r0 * np.sin(a0)])
-    dist = rng.uniform(*cfg.goal_distance_m)
-    to_goal = rng.uniform(-np.pi, np.pi)
-    u = np.array([np.cos(to_goal), np.sin(to_goal)])
+    mid, dist, u, yaw = _layout(cfg, rng)
     start, goal = mid - 0.5 * dist * u, mid + 0.5 * dist * u
-    yaw = to_goal + np.deg2rad(rng.uniform(-1, 1) * cfg.start_heading_noise_deg)
 
     band = _noise_bands(rng, n, res)
     hills = _scaled_hills(band(5.0, 20.0), res, cfg.hill_slope_deg * d)
@@ -314,13 +320,8 @@ def _hills_v1(cfg: TerrainConfig, rng: np.random.Generator):
     n, X, Y = _grid(cfg)
 
     # Layout first (it only needs the rng), so that the relief does not depend on it.
-    r0 = cfg.start_radius_m * np.sqrt(rng.uniform())
-    a0 = rng.uniform(-np.pi, np.pi)
-    start = np.array([r0 * np.cos(a0), r0 * np.sin(a0)])
-    dist = rng.uniform(*cfg.goal_distance_m)
-    to_goal = rng.uniform(-np.pi, np.pi)
-    goal = start + dist * np.array([np.cos(to_goal), np.sin(to_goal)])
-    yaw = to_goal + np.deg2rad(rng.uniform(-1, 1) * cfg.start_heading_noise_deg)
+    start, dist, u, yaw = _layout(cfg, rng)
+    goal = start + dist * u
 
     band = _noise_bands(rng, n, res)
     hills = _scaled_hills(band(4.0, 16.0), res, cfg.hill_slope_deg * d)
