@@ -59,10 +59,14 @@ def _plot_tasks(rs: ResultSet) -> list[str]:
 
 def steps_axis(ax: Axes, max_steps: float) -> None:
     """Label the x axis "environment steps (millions)" or "(thousands)" with plain tick numbers, so that no
-    ``1e6`` offset text stands in for the unit."""
+    ``1e6`` offset text stands in for the unit, and span it from 0 to ``max_steps`` (if any)."""
+    if max_steps <= 0:
+        ax.set_xlabel("environment steps")
+        return
     scale, unit = (1e6, "millions") if max_steps >= 1e6 else (1e3, "thousands")
     ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x / scale:g}"))
     ax.set_xlabel(f"environment steps ({unit})")
+    ax.set_xlim(0, max_steps)
 
 
 def _style(ax: Axes) -> None:
@@ -159,11 +163,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
         ax.axhline(100 * thr, color="0.45", lw=0.9, ls=(0, (1, 2)), label="success threshold")
         thresholds.append(f"{100 * thr:.0f} % {'navigation' if task == 'nav' else task}")
         ax.set_title(f"{title} ({_seed_range(seeds)})" if seeds else title, fontsize=11)
-        if max_steps > 0:
-            steps_axis(ax, max_steps)
-            ax.set_xlim(0, max_steps)
-        else:
-            ax.set_xlabel("environment steps")
+        steps_axis(ax, max_steps)
         ax.set_ylabel("held-out success rate (%)", fontsize=10)
         ax.set_ylim(-3, 103)
     _shared_legend(fig, list(axes[0]))
@@ -222,11 +222,7 @@ def plot_weight_evolution(rs: ResultSet) -> Figure:
             ax.plot(grid, smooth(mean), color=color, lw=1.6, label=col.removeprefix("w_"))
             if np.isfinite(lo).any():
                 ax.fill_between(grid, smooth(lo), smooth(hi), color=color, alpha=0.15, lw=0)
-        if max_steps > 0:
-            steps_axis(ax, max_steps)
-            ax.set_xlim(0, max_steps)
-        else:
-            ax.set_xlabel("environment steps")
+        steps_axis(ax, max_steps)
         ax.set_ylabel("auxiliary reward weight w", fontsize=10)
         ax.set_ylim(-0.02, 1.08)
         handles, labels = ax.get_legend_handles_labels()
