@@ -126,7 +126,11 @@ def test_no_module_is_too_big(name):
     assert n <= OVERSIZE.get(rel, MAX_LINES), f"{rel} has {n} lines (limit {OVERSIZE.get(rel, MAX_LINES)})"
 
 
-@pytest.mark.parametrize("name", ["rtw.results", "rtw.runconfig", "rtw.runfiles", "rtw.envs", "rtw.config"])
+TORCH_FREE = ("rtw.results", "rtw.runconfig", "rtw.runfiles", "rtw.envs", "rtw.config", "rtw.report")
+"""Modules that read configs, run folders and results: importing them must not load the training stack."""
+
+
+@pytest.mark.parametrize("name", TORCH_FREE)
 def test_reading_results_does_not_import_torch(name):
     code = f"import sys, {name}; print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout

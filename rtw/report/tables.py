@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from rtw import envs, experiments, results
+from rtw import envs, results
 from rtw.episodes import summarize
 from rtw.report.format import fmt, fmt_pm
 from rtw.report.paper import (
@@ -57,6 +57,8 @@ def config_values(cfg: Any) -> dict[str, Any]:
 
 
 def _profile_values(profile: str | Path, task: str) -> tuple[dict[str, Any] | None, str]:
+    from rtw import experiments  # the training stack (torch): loaded only when a table reads a profile
+
     try:
         cfg = experiments.load_profile(profile).run_config(task, "rtw", 0)
     except ValueError as exc:
@@ -253,7 +255,7 @@ def table3_display(t3: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-ABLATION_DIR = experiments.PROFILE_DIR / "ablations"
+ABLATION_DIR = Path(__file__).resolve().parent.parent / "profiles" / "ablations"
 
 
 def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
@@ -264,6 +266,8 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
     ``n_seeds``, ``seeds``, ``success_mean``, ``ci_low``, ``ci_high`` (fractions) and
     ``diff_vs_rtw`` with its 95 % bootstrap CI (this variant minus the base RTW on the same seeds).
     """
+    from rtw import experiments  # the training stack (torch): loaded only when a table reads a profile
+
     root = Path(data_dir)
     base_final = results.final_table(root, base) if (root / base).exists() else pd.DataFrame()
     ref = experiments.load_profile(base) if base in experiments.PROFILES else None
