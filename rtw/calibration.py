@@ -17,6 +17,7 @@ every figure with its target and verdict. Success rates are fractions in [0, 1];
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -84,8 +85,6 @@ def offroad_calibration(data: str | Path, profile: str = "quick") -> dict[str, A
     out["heuristic_success"], out["mppi_success"] = heuristic, mppi
     heur_json = root / "heuristic" / "seed0" / "eval.json"
     if heur_json.exists():
-        import json
-
         ev = json.loads(heur_json.read_text())
         out["heuristic_speed_mps"] = ev.get("speed_mps")
         out["heuristic_success_by_speed"] = ev.get("success_by_speed")

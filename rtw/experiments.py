@@ -310,11 +310,13 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
 
     cfg = profile.run_config(job.task, "er", job.seed)
     instances = range(cfg.eval.final_instances)
+    # dummy (in-process) envs: planner views carry whole maps/terrains
     if job.method == "mppi":
         controller = make_controller(job.task, seed=job.seed)
         note: dict[str, Any] = {
             "privileged": "the whole map/terrain, exact pose, goal (nav: geodesic cost-to-go from the distance field)"
         }
+        episodes = evaluate_controller(job.task, controller, instances, cfg.env, max_envs=4)
     elif job.method == "heuristic" and job.task == "offroad":
         task_cfg = OffroadConfig.from_overrides(**cfg.env)
         by_speed = {
@@ -328,13 +330,9 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
             "speed_mps": best,
             "success_by_speed": {str(v): s for v, s in success.items()},
         }
-    else:
-        raise ValueError(f"no {job.method!r} controller for task {job.task!r}")
-    # dummy (in-process) envs: planner views carry whole maps/terrains
-    if job.method == "heuristic":
         episodes = by_speed[best]
     else:
-        episodes = evaluate_controller(job.task, controller, instances, cfg.env, max_envs=4)
+        raise ValueError(f"no {job.method!r} controller for task {job.task!r}")
     result = eval_record(job.task, job.method, job.seed, 0, episodes, **note)
     write_json(folder / "eval.json", result)
     return result

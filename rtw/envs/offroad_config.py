@@ -3,9 +3,10 @@ re-exported by :mod:`rtw.envs.offroad`."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
+from rtw.config import check_fields
 from rtw.envs.terrain import TerrainConfig
 
 
@@ -137,10 +138,7 @@ class OffroadConfig:
     @classmethod
     def from_overrides(cls, base: OffroadConfig | None = None, **overrides: Any) -> OffroadConfig:
         """``base`` (default config) with fields replaced; unknown names raise ``TypeError``."""
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise TypeError(f"unknown OffroadConfig fields {unknown}; known fields are {sorted(names)}")
+        check_fields(cls, overrides)
         for k in ("goal_distance_m", "patch_forward_m", "patch_lateral_m", "patch_shape"):
             if overrides.get(k) is not None:
                 overrides[k] = tuple(overrides[k])

@@ -22,10 +22,12 @@ Generation: :mod:`rtw.envs.terrain_gen` (the ``rock_fields`` and ``hills_v1`` ge
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
 
+from rtw.config import check_fields
 from rtw.envs.terrain_gen import GENERATORS, TerrainConfig, build_heights
 
 TERRAIN_SEED_TAG = 0x7E44A1
@@ -106,10 +108,8 @@ class Terrain:
             raise ValueError(f"terrain index must be a non-negative integer, got {index!r}")
         cfg = config or TerrainConfig()
         if overrides:
-            unknown = set(overrides) - set(TerrainConfig.field_names())
-            if unknown:
-                raise TypeError(f"unknown TerrainConfig fields {sorted(unknown)}")
-            cfg = TerrainConfig(**{**{f: getattr(cfg, f) for f in cfg.field_names()}, **overrides})
+            check_fields(TerrainConfig, overrides)
+            cfg = dataclasses.replace(cfg, **overrides)
         rng = np.random.default_rng(np.random.SeedSequence([TERRAIN_SEED_TAG, SPLIT_IDS[split], int(index)]))
         z, start, goal, yaw = build_heights(cfg, rng)
         return cls(

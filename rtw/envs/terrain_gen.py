@@ -42,9 +42,11 @@ data are replaced).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from rtw.config import check_fields
 
 GENERATORS = ("rock_fields", "hills_v1")
 
@@ -132,17 +134,11 @@ class TerrainConfig:
             )
 
     @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))
-
-    @classmethod
     def preset(cls, generator: str = "rock_fields", **overrides) -> TerrainConfig:
         """The defaults of ``generator`` with ``overrides`` (field names) replaced."""
         if generator not in GENERATORS:
             raise ValueError(f"unknown terrain generator {generator!r}; known generators are {GENERATORS}")
-        unknown = set(overrides) - set(cls.field_names())
-        if unknown:
-            raise TypeError(f"unknown TerrainConfig fields {sorted(unknown)}")
+        check_fields(cls, overrides)
         base = dict(_HILLS_V1) if generator == "hills_v1" else {}
         return cls(**{**base, **overrides, "generator": generator})
 
