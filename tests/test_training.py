@@ -170,3 +170,59 @@ def test_fixed_methods_hold_their_weights(tmp_path, method, expected):
     run = train(tiny_cfg(method, total_timesteps=4 * 256), tmp_path / method)
     weights = pd.read_csv(run.dir / "progress.csv").filter(regex="^w_")
     assert weights.shape[1] == 2 and np.allclose(weights.to_numpy(), expected)
+
+
+def test_nav_run_killed_with_sigkill_resumes_to_the_uninterrupted_run(tmp_path):
+    """A real ``kill -9`` of a training process (between or inside checkpoint writes), then resume."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    profile = tmp_path / "killtest.toml"
+    profile.write_text('extends = "smoke"\n[nav]\ntotal_timesteps = 1792\ncheckpoint_every = 3\n')
+    cfg = load_profile(profile).run_config("nav", "rtw", 0)
+    assert cfg.n_iterations == 14
+    full = train(cfg, tmp_path / "full")
+    cmd = [sys.executable, "-m", "rtw", "train", "--task", "nav", "--method", "rtw", "--profile", str(profile)]
+    cmd += ["--out", str(tmp_path / "out"), "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    folder = tmp_path / "out" / "killtest" / "nav" / "rtw" / "seed0"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (folder / "progress.csv").exists() and len(pd.read_csv(folder / "progress.csv")) >= 7:
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, proc.stderr.read().decode()
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    rows_at_kill = len(pd.read_csv(folder / "progress.csv"))
+    assert 7 <= rows_at_kill < 14 and not (folder / "eval.json").exists()
+    assert load_checkpoint(folder / "checkpoint.pt")["env"]["num_envs"] == cfg.student.n_envs
+    resumed = train(cfg, folder)
+    pd.testing.assert_frame_equal(progress(full.dir), progress(resumed.dir))
+    ef = json.loads((full.dir / "eval.json").read_text())["summary"]
+    assert json.loads((resumed.dir / "eval.json").read_text())["summary"] == ef
+
+
+def test_nav_env_state_round_trip_continues_step_for_step():
+    from rtw.envs.navigation import NavigationVecEnv
+
+    kw = {"n_envs": 4, "seed": 3, "n_beams": 36, "train_maps": 8, "max_time_s": 2.0}
+    a, b = NavigationVecEnv(**kw), NavigationVecEnv(**kw)
+    a.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(30):  # past episode ends: new maps drawn from the index stream
+        a.step(rng.uniform(-1, 1, (4, 2)))
+    b.load_state_dict(a.state_dict())
+    for _ in range(40):
+        act = rng.uniform(-1, 1, (4, 2))
+        oa, ra, da, _ = a.step(act)
+        ob, rb, db, _ = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_array_equal(ra, rb)
+        np.testing.assert_array_equal(da, db)
+    np.testing.assert_array_equal(a.instance, b.instance)
+    with pytest.raises(ValueError, match="cannot load into"):
+        NavigationVecEnv(**{**kw, "n_envs": 2}).load_state_dict(a.state_dict())

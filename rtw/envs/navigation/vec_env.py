@@ -126,23 +126,28 @@ class NavigationVecEnv(VecEnv):
             return self.instances[k % len(self.instances)]
         return int(self._rng.integers(self.pool_size))
 
+    def _install_map(self, i: int, index: int) -> maps.NavMap:
+        """Put map ``index`` into env ``i``'s slot of the stacked occupancy and ray-casting tables."""
+        m = self._load_map(index)
+        if m.shape != (self.ny, self.nx) or m.cell_size != self.cell_size:
+            raise ValueError(
+                f"map {index} has shape {m.shape} / cell {m.cell_size} m; this env's world is "
+                f"{(self.ny, self.nx)} / {self.cell_size} m"
+            )
+        n_cells = self.ny * self.nx
+        sl = slice(i * n_cells, (i + 1) * n_cells)
+        self._occ[sl] = m.occupancy.ravel()
+        sq = m.forward_squares().reshape(4, n_cells)
+        for q in range(4):
+            self._squares[q * self._qstride + sl.start : q * self._qstride + sl.stop] = sq[q]
+        self._maps[i] = m
+        return m
+
     def _reset_envs(self, idx: np.ndarray) -> None:
         """Start new episodes in envs ``idx`` (the only per-env Python loop)."""
-        n_cells = self.ny * self.nx
         for i in idx:
             index = self._next_index(int(i))
-            m = self._load_map(index)
-            if m.shape != (self.ny, self.nx) or m.cell_size != self.cell_size:
-                raise ValueError(
-                    f"map {index} has shape {m.shape} / cell {m.cell_size} m; this env's world is "
-                    f"{(self.ny, self.nx)} / {self.cell_size} m"
-                )
-            sl = slice(int(i) * n_cells, (int(i) + 1) * n_cells)
-            self._occ[sl] = m.occupancy.ravel()
-            sq = m.forward_squares().reshape(4, n_cells)
-            for q in range(4):
-                self._squares[q * self._qstride + sl.start : q * self._qstride + sl.stop] = sq[q]
-            self._maps[int(i)] = m
+            m = self._install_map(int(i), index)
             self.instance[i] = index
             self.episodes[i] += 1
             self.pose[i] = m.start
@@ -350,6 +355,29 @@ class NavigationVecEnv(VecEnv):
         self._seed = seed
         self._rng = np.random.default_rng(seed)
         return [seed] * self.num_envs
+
+    _STATE_ARRAYS = "pose goal last_action steps path_len dist best_dist instance episodes ranges path _obs".split()
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything the next steps depend on (robots, episode counters, map-index stream), for exact
+        resume; the maps themselves are rebuilt from ``instance``."""
+        state: dict[str, Any] = {k: getattr(self, k).copy() for k in self._STATE_ARRAYS}
+        state["rng"] = self._rng.bit_generator.state
+        state["seed"], state["seeds"] = self._seed, list(self._seeds)
+        state["num_envs"] = self.num_envs
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`state_dict` of an env built with the same arguments."""
+        if state["num_envs"] != self.num_envs:
+            raise ValueError(f"env state of {state['num_envs']} envs cannot load into {self.num_envs} envs")
+        for k in self._STATE_ARRAYS:
+            getattr(self, k)[...] = state[k]
+        self._seed, self._seeds = state["seed"], list(state["seeds"])
+        self._rng = np.random.default_rng()
+        self._rng.bit_generator.state = state["rng"]
+        for i in range(self.num_envs):
+            self._install_map(i, int(self.instance[i]))
 
     def close(self) -> None:
         pass
