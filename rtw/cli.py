@@ -45,7 +45,7 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from rtw.experiments import KNOWN_METHODS, known_tasks
+    from rtw.experiments import KNOWN_METHODS, PROXY_TASK, known_tasks
 
     tasks, methods = known_tasks(), KNOWN_METHODS
     fmt = _Formatter
@@ -117,8 +117,30 @@ def _parser() -> argparse.ArgumentParser:
         help=f"only these methods, of {', '.join(methods)} (default: every method of the profile)",
     )
 
-    e = command("evaluate", "final evaluation of a run folder on the full held-out set; prints its summary as JSON")
-    e.add_argument("run", help="run folder (holds config.json and checkpoint.pt)")
+    e = command(
+        "evaluate",
+        "evaluate a trained student on the held-out set or on your occupancy grids; prints its summary as JSON",
+    )
+    e.add_argument(
+        "run",
+        help="a run folder (config.json, checkpoint.pt: its final evaluation is redone and eval.json rewritten "
+        "unless --instances or --grids is given), a shipped student folder (policy.zip, config.json) or an "
+        "SB3 .zip of your own (with --task; a vecnormalize.pkl beside it is used)",
+    )
+    e.add_argument(
+        "--task", choices=[t for t in tasks if t != PROXY_TASK], help="task of the student (default: its config.json)"
+    )
+    e.add_argument(
+        "--instances", type=_int_at_least(1), help="play the first N held-out instances (default: the run's final set)"
+    )
+    e.add_argument(
+        "--grids",
+        help="navigation: a .npy occupancy grid (0 free, 1 occupied; or a stack n x rows x cols) or a .npz of "
+        "them, played once each instead of the held-out maps (rtw.envs.maps.load_grid)",
+    )
+    e.add_argument("--cell-size", type=float, default=0.15, help="size of a grid cell (m), with --grids")
+    e.add_argument("--transpose", action="store_true", help="with --grids: rows, not columns, are the travel direction")
+    e.add_argument("--json-out", help="also write the summary and every episode to this JSON file")
 
     st = command("status", "what is done, running, partial or missing in the sweep of a profile")
     profile_option(st)
@@ -205,9 +227,17 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
         return 0
     if args.command == "evaluate":
-        from rtw.evaluate import evaluate_run
+        from rtw.evaluate import evaluate_run, evaluate_trained
 
-        result = evaluate_run(Path(args.run))
+        path = Path(args.run)
+        if path.is_dir() and (path / "checkpoint.pt").exists() and args.instances is None and args.grids is None:
+            result = evaluate_run(path)
+        else:
+            result = evaluate_trained(path, args.task, args.instances, args.grids, args.cell_size, args.transpose)
+        if args.json_out:
+            from rtw.runfiles import write_json
+
+            write_json(Path(args.json_out), result)
         _print_json(result["summary"], indent=2)
         return 0
     if args.command == "collect":

@@ -13,6 +13,10 @@ from rtw.checkpoints import load_policy
 from rtw.runfiles import read_config, write_json
 from rtw.student import final_evaluation
 
+DEFAULT_INSTANCES = 100
+"""Held-out instances played by :func:`evaluate_trained` when neither the student's config nor the
+caller names a number (the quick and paper profiles' final evaluation set)."""
+
 
 def evaluate_run(run_dir: Path) -> dict[str, Any]:
     """Re-run the final evaluation of a run folder from its checkpoint; (re)writes ``eval.json``."""
@@ -23,3 +27,46 @@ def evaluate_run(run_dir: Path) -> dict[str, Any]:
     result = final_evaluation(read_config(run_dir), load_policy(ckpt_path))
     write_json(run_dir / "eval.json", result)
     return result
+
+
+def evaluate_trained(
+    path: Path,
+    task: str | None = None,
+    instances: int | None = None,
+    grids: str | Path | None = None,
+    cell_size: float = 0.15,
+    transpose: bool = False,
+) -> dict[str, Any]:
+    """Evaluate a shipped student folder, an SB3 ``.zip`` or a run folder without writing into it.
+
+    The task and its env overrides come from the ``config.json`` beside the policy; ``task`` is needed
+    (and only the task's defaults are used) when there is none. ``grids``: a ``.npy`` / ``.npz`` of
+    navigation occupancy grids (:func:`rtw.policies.read_grids`) played instead of held-out maps.
+    Returns ``{"task", "source", "summary", "episodes"}``.
+    """
+    from rtw.policies import evaluate_student, load_student, read_grids
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no trained student at {path}")
+    folder = path if path.is_dir() else path.parent
+    env: dict[str, Any] = {}
+    if (folder / "config.json").exists():
+        cfg = read_config(folder)
+        if task is not None and task != cfg.task:
+            raise ValueError(f"--task {task} contradicts the student's config.json (task {cfg.task!r})")
+        task, env = cfg.task, dict(cfg.env)
+        instances = instances or cfg.eval.final_instances
+    if task is None:
+        raise ValueError(f"{path} has no config.json beside it: name the task with --task")
+    controller = load_student(path)
+    result = evaluate_student(
+        controller,
+        task,
+        env,
+        instances or DEFAULT_INSTANCES,
+        read_grids(grids) if grids is not None else None,
+        cell_size,
+        transpose,
+    )
+    return {"task": task, "source": str(path), **result}

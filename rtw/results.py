@@ -238,9 +238,14 @@ def threshold_summary(hits: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+SHIPPED_SEEDS = (0,)
+"""Seeds whose trained students :func:`collect` ships as SB3 files (:mod:`rtw.policies`)."""
+
+
 def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Path]:
     """Copy the small result files of every finished run of ``profile`` from ``out`` into ``data``
-    (no checkpoints; unfinished runs are left out)."""
+    (no checkpoints; unfinished runs are left out). The students of the :data:`SHIPPED_SEEDS` runs are
+    exported beside them as ``policy.zip`` (+ ``vecnormalize.pkl``)."""
     written = []
     src_root = Path(out) / profile
     for folder in run_folders(out, profile):
@@ -258,6 +263,10 @@ def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Pa
             info = json.loads(prov.read_text())
             info["argv"] = portable_argv(info.get("argv", []))
             prov.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n")
+        if (folder / "checkpoint.pt").exists() and folder.name in {f"seed{s}" for s in SHIPPED_SEEDS}:
+            from rtw.policies import export_student
+
+            written += export_student(folder / "checkpoint.pt", dest)
     return written
 
 

@@ -19,7 +19,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
         "weights/teacher",
         ("rtw.weights", "rtw.runconfig", "rtw.ppo", "rtw.teacher", "rtw.controllers", "rtw.episodes", "rtw.mppi"),
     ),
-    ("training", ("rtw.runfiles", "rtw.checkpoints", "rtw.student", "rtw.training")),
+    ("training", ("rtw.runfiles", "rtw.checkpoints", "rtw.student", "rtw.training", "rtw.policies")),
     ("evaluate/results", ("rtw.evaluate", "rtw.results", "rtw.proxy", "rtw.calibration")),
     ("experiments", ("rtw.experiments",)),
     ("report", ("rtw.report", "rtw.figures")),

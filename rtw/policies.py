@@ -1,0 +1,174 @@
+"""Trained students as plain Stable-Baselines3 files: export from a checkpoint, load, and evaluate.
+
+A shipped student is a folder (``data/<profile>/<task>/<method>/seed0/``) holding the run's
+``config.json`` and ``eval.json`` and, in the rl-baselines3-zoo layout, ``policy.zip`` (the SB3 PPO
+model, ``PPO.load``) and, when the run normalised observations or rewards, ``vecnormalize.pkl``
+(``VecNormalize.load(path, venv)``). Nothing of rtw is needed to use them in SB3; with rtw,
+:func:`load_student` gives a deterministic controller that :func:`evaluate_student` drives on the
+held-out instances or on a user's occupancy grids (:func:`rtw.envs.maps.load_grid`).
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import zipfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from rtw.checkpoints import load_checkpoint, obs_normalizer
+from rtw.controllers import PolicyController
+from rtw.runfiles import atomic_write_bytes
+
+POLICY_FILE = "policy.zip"
+NORMALIZE_FILE = "vecnormalize.pkl"
+
+
+class _SpacesOnly(gym.Env):
+    """An env that only has spaces: what ``VecNormalize`` needs to be built and saved offline."""
+
+    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+        self.observation_space, self.action_space = observation_space, action_space
+
+
+def _same_zip_members(data: bytes, path: Path) -> bool:
+    """Whether the zip file ``path`` holds the same members as the zip bytes ``data`` (dates aside)."""
+    if not path.exists():
+        return False
+    with zipfile.ZipFile(io.BytesIO(data)) as a, zipfile.ZipFile(path) as b:
+        names = sorted(a.namelist())
+        return names == sorted(b.namelist()) and all(a.read(n) == b.read(n) for n in names)
+
+
+def export_student(checkpoint: str | Path, dest: str | Path) -> list[Path]:
+    """Write the student of ``checkpoint`` to ``dest`` as ``policy.zip`` (+ ``vecnormalize.pkl`` if the
+    run normalised); returns the files written."""
+    state = load_checkpoint(Path(checkpoint))
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    written = [dest / POLICY_FILE]
+    model = PPO.load(io.BytesIO(state["student"]), device="cpu")
+    buf = io.BytesIO()
+    model.save(buf)
+    if not _same_zip_members(buf.getvalue(), written[0]):  # a re-collect leaves the committed file alone
+        atomic_write_bytes(written[0], buf.getvalue())
+    norm, cfg = state.get("normalize"), state.get("student_cfg", {})
+    stale = dest / NORMALIZE_FILE
+    if norm is None:
+        stale.unlink(missing_ok=True)
+        return written
+    venv = DummyVecEnv([lambda: _SpacesOnly(model.observation_space, model.action_space)])
+    vn = VecNormalize(
+        venv,
+        training=False,
+        norm_obs=bool(cfg.get("normalize_obs", False)),
+        norm_reward=bool(cfg.get("normalize_reward", False)),
+        gamma=float(cfg.get("gamma", 0.99)),
+    )
+    vn.obs_rms, vn.ret_rms = norm["obs_rms"], norm["ret_rms"]
+    vn.save(str(stale))
+    written.append(stale)
+    return written
+
+
+def load_student(path: str | Path, deterministic: bool = True) -> PolicyController:
+    """A trained student as a controller: a shipped folder (``policy.zip``, optional
+    ``vecnormalize.pkl``), an SB3 ``.zip`` (a ``vecnormalize.pkl`` beside it is used), or a run folder
+    or ``checkpoint.pt``."""
+    path = Path(path)
+    if path.is_dir() and not (path / POLICY_FILE).exists() and (path / "checkpoint.pt").exists():
+        path = path / "checkpoint.pt"
+    if path.suffix == ".pt":
+        from rtw.checkpoints import load_policy
+
+        return load_policy(path)
+    zip_path = path / POLICY_FILE if path.is_dir() else path
+    if not zip_path.exists():
+        raise FileNotFoundError(f"no trained student at {path} (expected {POLICY_FILE}, a .zip or checkpoint.pt)")
+    model = PPO.load(zip_path, device="cpu")
+    normalize = None
+    norm_path = zip_path.parent / NORMALIZE_FILE
+    if norm_path.exists():
+        with open(norm_path, "rb") as fh:
+            vn = pickle.load(fh)  # noqa: S301  (our own file, as VecNormalize.load does)
+        normalize = obs_normalizer(vn)
+    return PolicyController(model, deterministic=deterministic, obs_normalizer=normalize)
+
+
+def read_grids(path: str | Path) -> list[np.ndarray]:
+    """Occupancy grids of a ``.npy`` (one 2-D grid, or a stack of shape (n, rows, cols)) or ``.npz``
+    (each array a grid or a stack), in file order; 0 free, 1 occupied (:func:`rtw.envs.maps.load_grid`)."""
+    path = Path(path)
+    if path.suffix not in (".npy", ".npz"):
+        raise ValueError(f"grids file {path} must be .npy or .npz")
+    loaded = np.load(path)
+    arrays = [loaded[k] for k in loaded.files] if path.suffix == ".npz" else [loaded]
+    grids: list[np.ndarray] = []
+    for a in arrays:
+        if a.ndim == 2:
+            grids.append(a)
+        elif a.ndim == 3:
+            grids.extend(a)
+        else:
+            raise ValueError(f"grids file {path}: arrays must be 2-D grids or 3-D stacks, got shape {a.shape}")
+    if not grids:
+        raise ValueError(f"grids file {path} holds no grid")
+    return grids
+
+
+def evaluate_student(
+    controller: PolicyController,
+    task: str,
+    env: dict[str, Any] | None = None,
+    instances: int = 100,
+    grids: Sequence[np.ndarray] | None = None,
+    cell_size: float = 0.15,
+    transpose: bool = False,
+) -> dict[str, Any]:
+    """Play ``controller`` once on each of the first ``instances`` held-out instances of ``task``, or on
+    each of the user's ``grids`` (navigation only); returns ``{"summary": ..., "episodes": [...]}``.
+
+    :param env: the task-config overrides the student was trained with (its ``config.json`` ``env``).
+    :param cell_size: size of a grid cell (m), for ``grids``.
+    """
+    from rtw.episodes import evaluate_controller, run_episodes, summarize
+
+    env = dict(env or {})
+    if grids is None:
+        if instances < 1:
+            raise ValueError(f"instances must be >= 1, got {instances}")
+        episodes = evaluate_controller(task, controller, range(instances), env)
+        return {"summary": summarize(task, episodes), "episodes": episodes}
+    if task != "nav":
+        raise ValueError(f"user grids are occupancy grids of the navigation task, not of {task!r}")
+    from rtw.envs import maps
+    from rtw.envs.navigation import NavConfig, NavigationVecEnv
+
+    cfg = NavConfig.from_overrides(None, **env)
+    episodes: list[dict[str, float]] = []
+    by_shape: dict[tuple[int, ...], list[int]] = {}
+    for k, g in enumerate(grids):  # one env per grid shape: a vec env's maps share one world grid
+        by_shape.setdefault(np.shape(g), []).append(k)
+    results: dict[int, dict[str, float]] = {}
+    for ks in by_shape.values():
+        world = []
+        for k in ks:
+            try:
+                world.append(maps.load_grid(grids[k], cell_size, cfg.map_config, cfg.robot_radius, transpose))
+            except ValueError as exc:
+                raise ValueError(f"grid {k}: {exc}") from exc
+        venv = NavigationVecEnv(len(ks), seed=0, instances=range(len(ks)), config=cfg, user_maps=world)
+        try:
+            per_env = run_episodes(venv, controller, [1] * len(ks))
+        finally:
+            venv.close()
+        for j, k in enumerate(ks):
+            results[k] = {**per_env[j][0], "instance": float(k)}
+    episodes = [results[k] for k in range(len(grids))]
+    return {"summary": summarize(task, episodes), "episodes": episodes}

@@ -1,0 +1,97 @@
+"""Shipped students: checkpoint -> policy.zip (+ vecnormalize.pkl) -> evaluation, in rtw and in plain SB3."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from rtw.checkpoints import load_policy
+from rtw.cli import main
+from rtw.evaluate import evaluate_trained
+from rtw.experiments import load_profile
+from rtw.policies import export_student, load_student, read_grids
+from rtw.results import collect
+from rtw.training import train
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    cfg = load_profile("smoke").run_config("tiny", "rtw", 0)
+    cfg.student.normalize_obs = cfg.student.normalize_reward = True
+    cfg.total_timesteps = 4 * cfg.iteration_steps
+    return train(cfg, tmp_path_factory.mktemp("runs") / "smoke" / "tiny" / "rtw" / "seed0")
+
+
+def test_exported_student_acts_as_the_checkpoint_and_replays_its_final_evaluation(tiny_run, tmp_path):
+    files = export_student(tiny_run.dir / "checkpoint.pt", tmp_path)
+    assert sorted(f.name for f in files) == ["policy.zip", "vecnormalize.pkl"]
+    obs = np.random.default_rng(0).normal(size=(32, *tiny_run.env.observation_space.shape)).astype(np.float32)
+    np.testing.assert_array_equal(load_student(tmp_path).act(obs), load_policy(tiny_run.dir / "checkpoint.pt").act(obs))
+    (tmp_path / "config.json").write_text((tiny_run.dir / "config.json").read_text())
+    result = evaluate_trained(tmp_path)
+    final = json.loads((tiny_run.dir / "eval.json").read_text())["summary"]
+    assert json.dumps(result["summary"], sort_keys=True) == json.dumps(final, sort_keys=True)  # NaN == NaN
+    mtime = (tmp_path / "policy.zip").stat().st_mtime_ns
+    export_student(tiny_run.dir / "checkpoint.pt", tmp_path)  # same student: the file is left alone
+    assert (tmp_path / "policy.zip").stat().st_mtime_ns == mtime
+
+
+def test_shipped_files_load_in_plain_sb3(tiny_run, tmp_path):
+    export_student(tiny_run.dir / "checkpoint.pt", tmp_path)
+    model = PPO.load(tmp_path / "policy.zip", device="cpu")
+    venv = VecNormalize.load(str(tmp_path / "vecnormalize.pkl"), DummyVecEnv([lambda: gym.make("rtw/TinyCorridor-v0")]))
+    venv.training, venv.norm_reward = False, False
+    obs = venv.reset()
+    action, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(action, load_student(tmp_path).act(venv.get_original_obs()))
+
+
+def test_collect_ships_seed0_students_only(tiny_run, tmp_path):
+    out = tiny_run.dir.parents[3]
+    collect(out, "smoke", tmp_path / "data")
+    shipped = tmp_path / "data" / "smoke" / "tiny" / "rtw" / "seed0"
+    assert (shipped / "policy.zip").exists() and (shipped / "vecnormalize.pkl").exists()
+    assert not (shipped / "checkpoint.pt").exists()
+
+
+def test_read_grids_takes_npy_stacks_and_npz(tmp_path):
+    a, b = np.zeros((20, 30), dtype=np.uint8), np.zeros((24, 24), dtype=np.uint8)
+    np.save(tmp_path / "one.npy", a)
+    np.save(tmp_path / "stack.npy", np.stack([a, a]))
+    np.savez(tmp_path / "many.npz", first=a, rest=np.stack([b, b]))
+    assert len(read_grids(tmp_path / "one.npy")) == 1
+    assert len(read_grids(tmp_path / "stack.npy")) == 2
+    assert [g.shape for g in read_grids(tmp_path / "many.npz")] == [(20, 30), (24, 24), (24, 24)]
+    np.save(tmp_path / "bad.npy", np.zeros(5))
+    with pytest.raises(ValueError, match="2-D grids or 3-D stacks"):
+        read_grids(tmp_path / "bad.npy")
+    with pytest.raises(ValueError, match=".npy or .npz"):
+        read_grids(tmp_path / "grids.txt")
+
+
+def test_cli_evaluates_a_nav_student_on_user_grids(tmp_path, capsys):
+    cfg = load_profile("smoke").run_config("nav", "er", 0)
+    run = train(cfg, tmp_path / "run")
+    export_student(run.dir / "checkpoint.pt", tmp_path / "student")
+    (tmp_path / "student" / "config.json").write_text((run.dir / "config.json").read_text())
+    free = np.zeros((30, 30), dtype=np.uint8)
+    post = free.copy()
+    post[13:17, 12:16] = 1
+    np.savez(tmp_path / "grids.npz", free=free, post=post, wide=np.zeros((36, 30), dtype=np.uint8))
+    report = tmp_path / "report.json"
+    args = ["evaluate", str(tmp_path / "student"), "--grids", str(tmp_path / "grids.npz"), "--json-out", str(report)]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert 0.0 <= summary["success_rate"] <= 1.0
+    episodes = json.loads(report.read_text())["episodes"]
+    assert [e["instance"] for e in episodes] == [0.0, 1.0, 2.0]
+    blocked = free.copy()
+    blocked[:, 10] = 1
+    np.save(tmp_path / "blocked.npy", blocked)
+    assert main(["evaluate", str(tmp_path / "student"), "--grids", str(tmp_path / "blocked.npy")]) == 2
+    assert "grid 0" in capsys.readouterr().err
+    assert main(["evaluate", str(tmp_path / "student" / "policy.zip"), "--task", "offroad"]) == 2
+    assert "contradicts" in capsys.readouterr().err
