@@ -136,11 +136,14 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--grids",
         help="navigation: a .npy occupancy grid (0 free, 1 occupied; or a stack n x rows x cols) or a .npz of "
-        "them, played once each instead of the held-out maps (rtw.envs.maps.load_grid)",
+        "them, played once each instead of the held-out maps (rtw.envs.maps.load_grid) (default: the held-out maps)",
     )
     e.add_argument("--cell-size", type=float, default=0.15, help="size of a grid cell (m), with --grids")
     e.add_argument("--transpose", action="store_true", help="with --grids: rows, not columns, are the travel direction")
-    e.add_argument("--json-out", help="also write the summary and every episode to this JSON file")
+    e.add_argument(
+        "--json-out",
+        help="also write the summary and every episode to this JSON file (default: print the summary only)",
+    )
 
     st = command("status", "what is done, running, partial or missing in the sweep of a profile")
     profile_option(st)
