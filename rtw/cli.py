@@ -117,6 +117,15 @@ def _parser() -> argparse.ArgumentParser:
         help=f"only these methods, of {', '.join(methods)} (default: every method of the profile)",
     )
 
+    s.add_argument(
+        "--progress-every",
+        type=float,
+        default=60.0,
+        metavar="SECONDS",
+        help="show each run in flight (task, method, seed, steps, success) this often, also in "
+        "<out>/<profile>/sweep.log; 0 turns it off",
+    )
+
     e = command(
         "evaluate",
         "evaluate a trained student on the held-out set or on your occupancy grids; prints its summary as JSON",
@@ -219,7 +228,15 @@ def _dispatch(args: argparse.Namespace) -> int:
                 if line.startswith(("done ", "FAILED ")):
                     bar.update(1)
 
-            results = experiments.sweep(args.profile, args.out, args.workers, args.backend, only=jobs, echo=echo)
+            results = experiments.sweep(
+                args.profile,
+                args.out,
+                args.workers,
+                args.backend,
+                only=jobs,
+                echo=echo,
+                progress_every_s=args.progress_every,
+            )
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
         rows = experiments.status(args.profile, args.out)

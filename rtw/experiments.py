@@ -24,6 +24,7 @@ from typing import Any
 from rtw.config import check_fields, check_names, field_names
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
 from rtw.runfiles import config_as_saved, write_json
+from rtw.sweep_progress import LOG_NAME, SweepMonitor
 from rtw.training import train
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
@@ -411,8 +412,13 @@ def sweep(
     backend: str = "local",
     only: Iterable[Job] | None = None,
     echo: Any = print,
+    progress_every_s: float = 60.0,
 ) -> list[dict[str, Any]]:
     """Run every unfinished job of a profile; finished jobs are skipped, partial ones resumed.
+
+    Every ``progress_every_s`` (0: never) each run in flight is shown through ``echo`` (task, method,
+    seed, steps, success; :mod:`rtw.sweep_progress`); those lines and every finished-run line are
+    appended to ``<out>/<profile>/sweep.log``.
 
     :param workers: parallel processes for the local backend (one run per core).
     :param backend: ``"local"`` (a process pool) or ``"ray"``: one Ray task of 1 CPU per run, on the
@@ -436,11 +442,21 @@ def sweep(
     if not todo:
         echo(f"sweep {profile.name}: nothing to do, every run is done")
         return results
-    echo(f"sweep {profile.name}: {len(todo)} runs to do, backend={backend}, workers={workers}")
-    # the Table III proxy drives trained off-road students: it runs after the training jobs
-    for phase in ([j for j in todo if j.task != PROXY_TASK], [j for j in todo if j.task == PROXY_TASK]):
-        if phase:
-            results += _execute(str(profile_name), phase, str(out), workers, backend, echo)
+    in_flight = [(f"{j.task}/{j.method}/seed{j.seed}", j.folder(out, profile.name)) for j in todo]
+    monitor = SweepMonitor(
+        in_flight, out / profile.name / LOG_NAME, echo, progress_every_s, lambda lock: _lock_is_held(lock)
+    )
+
+    def echo_and_log(line: str) -> None:
+        echo(line)
+        monitor.log(line)
+
+    echo_and_log(f"sweep {profile.name}: {len(todo)} runs to do, backend={backend}, workers={workers}")
+    with monitor:
+        # the Table III proxy drives trained off-road students: it runs after the training jobs
+        for phase in ([j for j in todo if j.task != PROXY_TASK], [j for j in todo if j.task == PROXY_TASK]):
+            if phase:
+                results += _execute(str(profile_name), phase, str(out), workers, backend, echo_and_log)
     return results
 
 

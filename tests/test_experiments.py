@@ -233,3 +233,34 @@ def test_the_straight_at_goal_baseline_is_a_sweep_job(tmp_path):
     assert summary["success_rate"] == result["summary"]["success_rate"]
     with pytest.raises(ValueError, match="only training runs"):
         run_job(str(profile), jobs[0], tmp_path / "runs", extend=True)
+
+
+def test_sweep_shows_and_logs_the_runs_in_flight(tmp_path):
+    lines = []
+    jobs = [Job("nav", "er", 0), Job("nav", "rtw", 0)]
+    sweep("smoke", tmp_path, workers=1, only=jobs, echo=lines.append, progress_every_s=0.2)
+    flight = [x for x in lines if "in flight" in x]
+    assert any("nav/er/seed0" in x for x in flight) and any("nav/rtw/seed0" in x for x in flight)
+    assert any(" steps (" in x and "success" in x for x in flight), flight
+    log = (tmp_path / "smoke" / "sweep.log").read_text()
+    assert "in flight nav/" in log and "done nav/er/seed0" in log and "done nav/rtw/seed0" in log
+
+
+def test_in_flight_line_reads_progress_of_a_locked_run(tmp_path):
+    from rtw.sweep_progress import read_in_flight
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    assert read_in_flight(folder, "nav/er/seed0") is None  # no lock: not running
+    (folder / "lock").write_text("1")
+    assert read_in_flight(folder, "nav/er/seed0").line().startswith("in flight nav/er/seed0: evaluating")
+    (folder / "config.json").write_text('{"total_timesteps": 3000000}')
+    (folder / "progress.csv").write_text(
+        "iteration,timesteps,success_rate,eval_success_rate\n0,8192,0.1,0.25\n1,1500000,0.5,\n"
+    )
+    p = read_in_flight(folder, "nav/er/seed0", now=(folder / "lock").stat().st_mtime + 120)
+    assert (p.timesteps, p.total_timesteps, p.success, p.held_out) == (1_500_000, 3_000_000, 0.5, 0.25)
+    assert p.line() == (
+        "in flight nav/er/seed0: 1.50M/3.00M steps (50 %), success 0.50, held-out 0.25, 2.0 min, ~2.0 min left"
+    )
+    assert read_in_flight(folder, "nav/er/seed0", is_running=lambda lock: False) is None
