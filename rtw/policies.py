@@ -172,3 +172,53 @@ def evaluate_student(
             results[k] = {**per_env[j][0], "instance": float(k)}
     episodes = [results[k] for k in range(len(grids))]
     return {"summary": summarize(task, episodes), "episodes": episodes}
+
+
+def shipped_students(data: str | Path = "data") -> list[dict[str, Any]]:
+    """Every shipped student under ``data`` (one dict per folder holding a ``policy.zip``: profile, task,
+    method, seed, folder, whether it has a ``vecnormalize.pkl``), sorted."""
+    rows = []
+    for zip_path in sorted(Path(data).glob(f"*/*/*/seed*/{POLICY_FILE}")):
+        folder = zip_path.parent
+        profile, task, method = folder.parts[-4:-1]
+        rows.append(
+            {
+                "profile": profile,
+                "task": task,
+                "method": method,
+                "seed": int(folder.name.removeprefix("seed")),
+                "folder": folder,
+                "normalized": (folder / NORMALIZE_FILE).exists(),
+            }
+        )
+    return rows
+
+
+def rollout_nav(
+    controller: PolicyController,
+    instance: int = 0,
+    env: dict[str, Any] | None = None,
+    grid: np.ndarray | None = None,
+    cell_size: float = 0.15,
+) -> tuple[np.ndarray, dict[str, float]]:
+    """Drive one navigation episode on held-out map ``instance`` (or on the user's occupancy ``grid``);
+    returns the last frame before the episode ended (map, path so far, lidar, robot; an RGB array) and the
+    episode's metrics (``success``, ``time_s``, ``collision``, ...)."""
+    from rtw.envs import maps
+    from rtw.envs.navigation import NavConfig, NavigationVecEnv
+
+    cfg = NavConfig.from_overrides(None, **(env or {}))
+    if grid is None:
+        venv = NavigationVecEnv(1, seed=0, split="eval", instances=[instance], config=cfg)
+    else:
+        world = maps.load_grid(grid, cell_size, cfg.map_config, cfg.robot_radius)
+        venv = NavigationVecEnv(1, seed=0, instances=[0], config=cfg, user_maps=[world])
+    obs = venv.reset()
+    controller.reset(1)
+    controller.episode_start(0)
+    for _ in range(cfg.max_steps + 1):
+        frame = venv.render_rgb(0)
+        obs, _, done, infos = venv.step(controller.act(obs))
+        if done[0]:
+            return frame, infos[0]["metrics"]
+    raise RuntimeError("the episode did not end within the time limit")  # the env truncates before this

@@ -23,6 +23,7 @@ EXPECTED = [
     "07_learning_curves",
     "08_weight_evolution",
     "09_physical_proxy",
+    "10_trained_students",
 ]
 
 

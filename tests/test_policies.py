@@ -12,7 +12,7 @@ from rtw.checkpoints import load_policy
 from rtw.cli import main
 from rtw.evaluate import evaluate_trained
 from rtw.experiments import load_profile
-from rtw.policies import export_student, load_student, read_grids
+from rtw.policies import export_student, load_student, read_grids, rollout_nav, shipped_students
 from rtw.results import collect
 from rtw.training import train
 
@@ -55,6 +55,14 @@ def test_collect_ships_seed0_students_only(tiny_run, tmp_path):
     shipped = tmp_path / "data" / "smoke" / "tiny" / "rtw" / "seed0"
     assert (shipped / "policy.zip").exists() and (shipped / "vecnormalize.pkl").exists()
     assert not (shipped / "checkpoint.pt").exists()
+    (row,) = shipped_students(tmp_path / "data")
+    assert (row["profile"], row["task"], row["method"], row["seed"], row["normalized"]) == (
+        "smoke",
+        "tiny",
+        "rtw",
+        0,
+        True,
+    )
 
 
 def test_read_grids_takes_npy_stacks_and_npz(tmp_path):
@@ -95,3 +103,9 @@ def test_cli_evaluates_a_nav_student_on_user_grids(tmp_path, capsys):
     assert "grid 0" in capsys.readouterr().err
     assert main(["evaluate", str(tmp_path / "student" / "policy.zip"), "--task", "offroad"]) == 2
     assert "contradicts" in capsys.readouterr().err
+    student = load_student(tmp_path / "student")
+    frame, metrics = rollout_nav(student, grid=post, env=cfg.env)
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    assert metrics["success"] + metrics["collision"] + metrics["timeout"] == 1.0
+    # the same episode as the CLI's second grid (up to float rounding: a batch of 1, not of 2, in the policy)
+    assert metrics == pytest.approx(episodes[1] | {"instance": 0.0}, rel=1e-6)
