@@ -387,6 +387,47 @@ LABELS = {
 }
 
 
+def sensor_only_timing(instances: range) -> dict[str, float]:
+    """The sensor-only nav MPPI (:mod:`rtw.mppi.local`) against the privileged one with a straight-line goal,
+    each controller's whole ``act`` per control step (the local one rebuilds its costmap in it), taking
+    turns episode by episode on the same held-out maps; median ms per step and success."""
+    from rtw.mppi import make_controller
+    from rtw.mppi.local import NavLocalMPPIController
+
+    controllers = {"local": NavLocalMPPIController(), "privileged": make_controller("nav", straight_line_goal=True)}
+    times: dict[str, list[float]] = {k: [] for k in controllers}
+    cpu: dict[str, list[float]] = {k: [] for k in controllers}
+    success: dict[str, list[float]] = {k: [] for k in controllers}
+    for i in instances:
+        for name, c in controllers.items():
+            venv = rtw.envs.make("nav", 1, seed=0, split="eval", instances=[i])
+            obs = venv.reset()
+            c.reset(1)
+            c.episode_start(0)
+            try:
+                while True:
+                    views = venv.env_method(c.view)
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    action = c.act(obs, views)
+                    times[name].append(time.perf_counter() - t0)
+                    cpu[name].append(time.process_time() - c0)
+                    obs, _, done, infos = venv.step(action)
+                    if done[0]:
+                        success[name].append(float(infos[0]["is_success"]))
+                        break
+            finally:
+                venv.close()
+    return {
+        "ms_per_step_nav_local": 1000.0 * float(np.median(times["local"])),
+        "ms_per_step_nav_privileged_straight": 1000.0 * float(np.median(times["privileged"])),
+        "cpu_ms_per_step_nav_local": 1000.0 * float(np.median(cpu["local"])),
+        "cpu_ms_per_step_nav_privileged_straight": 1000.0 * float(np.median(cpu["privileged"])),
+        "local_vs_privileged_cpu_ratio": float(np.median(cpu["local"]) / np.median(cpu["privileged"])),
+        "success_nav_local": float(np.mean(success["local"])),
+        "success_nav_privileged_straight": float(np.mean(success["privileged"])),
+    }
+
+
 def main() -> None:
     load = os.getloadavg()[0]
     print(f"K = {K}, T = {T} (2.0 s at 10 Hz), one thread; load average (1 min) {load:.2f}, {os.cpu_count()} cores")
@@ -461,6 +502,16 @@ def main() -> None:
         out[f"identical_noise_plan_diff_{task}"] = plan_err
         out[f"rollout_vs_step_loop_max_err_m_{task}"] = rollout_err
         out[f"float32_vs_float64_plan_diff_{task}"] = f32_err
+    local = sensor_only_timing(range(N_INSTANCES["nav"]))
+    print(
+        f"\n[nav, sensor-only] {local['ms_per_step_nav_local']:.2f} ms per control step, "
+        f"{local['cpu_ms_per_step_nav_local']:.2f} CPU-ms (costmap from the last scans + MPPI); privileged with a "
+        f"straight-line goal {local['ms_per_step_nav_privileged_straight']:.2f} ms, "
+        f"{local['cpu_ms_per_step_nav_privileged_straight']:.2f} CPU-ms; "
+        f"success {local['success_nav_local']:.2f} vs {local['success_nav_privileged_straight']:.2f} on "
+        f"{N_INSTANCES['nav']} maps"
+    )
+    out.update(local)
     out["speed_ratio_vs_pytorch_mppi"] = float(max(ratios))
     out["speed_ratio_vs_pytorch_mppi_cpu"] = float(max(cpu_ratios))
     out["load_avg_1min_start"] = load

@@ -44,7 +44,7 @@ class _Timed:
 
     def __init__(self, inner: Controller) -> None:
         self.inner, self.seconds, self.env_steps = inner, 0.0, 0
-        self.needs_planner_view = inner.needs_planner_view
+        self.view = inner.view
 
     def reset(self, n_envs: int) -> None:
         self.inner.reset(n_envs)

@@ -17,11 +17,13 @@ import numpy as np
 class Controller(Protocol):
     """Drives ``n_envs`` environments at once.
 
-    ``needs_planner_view`` tells the evaluator to pass ``venv.env_method("planner_view")`` (a list
-    with one view per env) to :meth:`act`; RL policies leave it ``False`` and get ``views=None``.
+    ``view`` names the env method whose per-env results the evaluator passes to :meth:`act` (a list
+    with one view per env, ``venv.env_method(view)``): ``"planner_view"`` (privileged: the whole map or
+    terrain) or ``"sensor_view"`` (navigation: the robot's own scan, no map); RL policies leave it
+    ``None`` and get ``views=None``.
     """
 
-    needs_planner_view: bool
+    view: str | None
 
     def reset(self, n_envs: int) -> None:
         """Forget all internal state before an evaluation over ``n_envs`` environments."""
@@ -42,7 +44,7 @@ class PolicyController:
         ``normalize_obs``) when the policy was trained on normalized observations.
     """
 
-    needs_planner_view = False
+    view = None
 
     def __init__(self, model: Any, deterministic: bool = True, obs_normalizer: Any = None) -> None:
         self.model = model
@@ -73,7 +75,7 @@ class StraightAtGoalController:
         limits); its default when ``None``.
     """
 
-    needs_planner_view = False
+    view = None
 
     def __init__(self, speed_mps: float, config: Any = None) -> None:
         from rtw.envs.offroad import OffroadConfig

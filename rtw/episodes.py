@@ -1,9 +1,9 @@
 """The evaluation protocol: every controller, the same held-out instances, the paper's metrics.
 
 RL policies act deterministically (:class:`rtw.controllers.PolicyController`); planners get the
-envs' privileged planner views. Each held-out instance (map or terrain of the ``eval`` split) is
-played exactly once; the per-episode ``info["metrics"]`` are kept and summarised into the columns
-of Table II:
+envs' views they name (privileged planner views, or the navigation robot's own sensor view). Each
+held-out instance (map or terrain of the ``eval`` split) is played exactly once; the per-episode
+``info["metrics"]`` are kept and summarised into the columns of Table II:
 
 - nav: success rate (%), traversal time of successful trials (s), final distance to goal of all
   trials (m), average speed of all trials (m/s);
@@ -43,7 +43,7 @@ def run_episodes(venv: VecEnv, controller: Controller, episodes_per_env: Sequenc
         controller.episode_start(j)
     remaining = np.asarray(episodes_per_env, dtype=np.int64).copy()
     while np.any(remaining > 0):
-        views = venv.env_method("planner_view") if controller.needs_planner_view else None
+        views = venv.env_method(controller.view) if controller.view else None
         actions = controller.act(obs, views)
         obs, _, dones, infos = venv.step(actions)
         for j in np.flatnonzero(dones):

@@ -34,7 +34,7 @@ PROXY_TASK = "offroad_proxy"
 SWEEP_KEYS = ("tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
-CONTROLLER_METHODS = ("mppi", "heuristic")
+CONTROLLER_METHODS = ("mppi", "mppi_local", "heuristic")
 """Methods evaluated without training: MPPI (privileged) and, off-road, the straight-at-goal heuristic."""
 HEURISTIC_SPEEDS_MPS = (1.0, 2.0, 3.0, 4.0)
 """Speeds (m/s) of the straight-at-goal heuristic; its row is the best of them on the held-out set
@@ -118,6 +118,7 @@ class Profile:
         out = [Job(t, m, s) for group in groups for s in self.seeds for t in self.tasks for m in group]
         if self.mppi:
             out += [Job(t, "mppi", 0) for t in self.tasks if t != "tiny"]
+            out += [Job("nav", "mppi_local", 0)] if "nav" in self.tasks else []
         if self.heuristic and "offroad" in self.tasks:
             out.append(Job("offroad", "heuristic", 0))
         if self.proxy and "offroad" in self.tasks:
@@ -182,7 +183,7 @@ def known_tasks() -> tuple[str, ...]:
 
 KNOWN_METHODS = (*METHODS, *CONTROLLER_METHODS)
 """Every method a job can name: the training methods and the controllers that do not learn."""
-_CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "heuristic": ("offroad",)}
+_CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "mppi_local": ("nav",), "heuristic": ("offroad",)}
 
 
 def validate_job(job: Job) -> None:
@@ -316,6 +317,15 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
         controller = make_controller(job.task, seed=job.seed)
         note: dict[str, Any] = {
             "privileged": "the whole map/terrain, exact pose, goal (nav: geodesic cost-to-go from the distance field)"
+        }
+        episodes = evaluate_controller(job.task, controller, instances, cfg.env, max_envs=4)
+    elif job.method == "mppi_local":
+        from rtw.mppi.local import NavLocalMPPIController
+
+        controller = NavLocalMPPIController(seed=job.seed)
+        note = {
+            "privileged": None,
+            "sees": "its own lidar scans (the last 10, as a local costmap), pose, goal; straight-line goal cost",
         }
         episodes = evaluate_controller(job.task, controller, instances, cfg.env, max_envs=4)
     elif job.method == "heuristic" and job.task == "offroad":

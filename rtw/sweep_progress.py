@@ -42,6 +42,8 @@ class InFlight:
     """Success rate of the training episodes of the last iteration (0-1)."""
     held_out: float | None = None
     """Success rate of the last periodic held-out evaluation (0-1)."""
+    train_wall_s: float | None = None
+    """The run's training wall time so far, over every session of a resumed run (s; ``progress.csv``)."""
 
     def line(self) -> str:
         text = f"in flight {self.name}: "
@@ -54,8 +56,9 @@ class InFlight:
         if self.held_out is not None:
             text += f", held-out {self.held_out:.2f}"
         text += f", {self.elapsed_s / 60:.1f} min"
+        spent = self.train_wall_s if self.train_wall_s else self.elapsed_s  # a resumed run: its whole time
         if 0 < frac < 1:
-            text += f", ~{self.elapsed_s * (1 - frac) / frac / 60:.1f} min left"
+            text += f", ~{spent * (1 - frac) / frac / 60:.1f} min left"
         return text
 
 
@@ -99,9 +102,8 @@ def read_in_flight(
     held_out = next((v for r in reversed(rows) if (v := _number(r.get("eval_success_rate"))) is not None), None)
     last = rows[-1]
     steps = _number(last.get("timesteps"))
-    return InFlight(
-        name, elapsed, None if steps is None else int(steps), total, _number(last.get("success_rate")), held_out
-    )
+    success, wall = _number(last.get("success_rate")), _number(last.get("wall_s"))
+    return InFlight(name, elapsed, None if steps is None else int(steps), total, success, held_out, wall)
 
 
 class SweepMonitor:

@@ -85,7 +85,7 @@ def drive_nav(ctrl: Controller, view: NavView, steps: int = 80) -> tuple[bool, i
 def test_nav_controller_is_a_controller():
     assert isinstance(NavMPPIController(), Controller)
     assert isinstance(OffroadMPPIController(), Controller)
-    assert NavMPPIController.needs_planner_view
+    assert NavMPPIController.view == "planner_view"
 
 
 @pytest.mark.parametrize("geodesic", [False, True])
@@ -385,3 +385,66 @@ def test_offroad_mppi_drives_the_pybullet_env():
     view = venv.env_method("planner_view")[0]
     venv.close()
     assert np.hypot(view.pose[0] - view.goal[0], view.pose[1] - view.goal[1]) < d0 - 1.0  # 2 s of progress
+
+
+# --- the sensor-only navigation MPPI (rtw.mppi.local) -------------------------------------------------
+def test_sensor_view_holds_no_map():
+    from dataclasses import fields
+
+    from rtw.envs.navigation import NavSensorView
+
+    names = {f.name for f in fields(NavSensorView)}
+    assert names == {
+        "ranges", "beam_angles", "range_max", "pose", "goal", "goal_radius", "robot_radius", "v_max", "omega_max", "dt"
+    }  # fmt: skip
+    venv = rtw.envs.make("nav", 2, seed=0, split="eval", instances=[0, 1])
+    venv.reset()
+    view = venv.env_method("sensor_view")[1]
+    np.testing.assert_array_equal(view.ranges, venv.ranges[1])
+    assert view.hits().shape[1] == 2 and len(view.hits()) <= len(view.ranges)
+
+
+class _NoMapEnv:
+    """A nav vec env whose every map-bearing method raises: what the sensor-only planner may not call."""
+
+    def __init__(self, venv):
+        self._venv = venv
+
+    def env_method(self, name, *args, **kwargs):
+        if name != "sensor_view":
+            raise AssertionError(f"the sensor-only planner asked for {name!r}")
+        return self._venv.env_method(name, *args, **kwargs)
+
+    def __getattr__(self, name):
+        if name in ("planner_view", "map_of", "_maps", "_occ", "_squares"):
+            raise AssertionError(f"the sensor-only planner read {name!r}")
+        return getattr(self._venv, name)
+
+
+def test_sensor_only_mppi_crosses_held_out_maps_without_the_map():
+    from rtw.episodes import run_episodes
+    from rtw.mppi.local import NavLocalMPPIController
+
+    ctrl = NavLocalMPPIController(seed=0)
+    assert ctrl.view == "sensor_view" and ctrl.weights.geodesic is False
+    venv = _NoMapEnv(rtw.envs.make("nav", 2, seed=0, split="eval", instances=[1, 2]))
+    episodes = [e for per_env in run_episodes(venv, ctrl, [1, 1]) for e in per_env]
+    assert all(e["success"] == 1.0 for e in episodes), episodes
+
+
+def test_local_costmap_remembers_the_last_scans_only():
+    from rtw.envs.navigation import NavSensorView
+    from rtw.mppi.local import LocalCostmap, LocalCostmapConfig
+
+    def scan(x: float) -> NavSensorView:  # one beam straight ahead hitting a wall 1 m away
+        return NavSensorView(np.array([1.0, 5.0]), np.array([0.0, 1.0]), 5.0, (x, 0.0, 0.0), (9.0, 0.0), 0.3,
+                             0.27, 2.0, 1.5, 0.1)  # fmt: skip
+
+    cm = LocalCostmap(LocalCostmapConfig(memory_steps=2, resolution=0.1), half_extent=3.0)
+    grid = cm.update(scan(0.0))
+    clearance = NavCost(grid, NavCostWeights(geodesic=False)).lookup(np.array([[1.0, 0.0], [0.0, 0.0], [1.0, 2.0]]))[0]
+    np.testing.assert_allclose(clearance, [0.0, 1.0, 2.0], atol=0.08)  # the return at (1, 0); nothing else seen
+    cm.update(scan(0.5))
+    grid = cm.update(scan(1.0))  # the first scan's return at x = 1 has left the memory
+    near_first = NavCost(grid, NavCostWeights(geodesic=False)).lookup(np.array([[1.0, 0.0]]))[0]
+    assert near_first[0] == pytest.approx(0.5, abs=0.08)  # the nearest return now: (1.5, 0)

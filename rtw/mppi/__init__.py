@@ -14,6 +14,9 @@ The paper's planning baseline (Table II, "MPPI", 2.0 s horizon) for each task is
 
 - :class:`NavMPPIController`: unicycle at the env's limits; cost from the distance to the goal (or the
   geodesic cost-to-go on the map, the default) and the map's distance field (collision, clearance).
+- :class:`NavLocalMPPIController` (:mod:`rtw.mppi.local`): the same planner given only the robot's
+  sensor view (lidar scans, pose, goal; no map): obstacles from a rolling costmap of recent scans, a
+  straight-line goal cost. The paper's navigation MPPI is of this kind.
 - :class:`OffroadMPPIController`: the NumPy twin of the vehicle model on the terrain; cost from the
   distance to the goal, roll and pitch of the terrain surface under the vehicle, speed and rollover
   risk (terrain tilt plus the lateral acceleration of the turn).
@@ -25,6 +28,7 @@ controller, ``nav`` and ``offroad`` each task's cost and controller.
 
 from __future__ import annotations
 
+from rtw.mppi.local import LocalCostmap, LocalCostmapConfig, NavLocalMPPIController
 from rtw.mppi.nav import (
     NAV_MPPI_CONFIG,
     NavCost,
@@ -43,10 +47,13 @@ __all__ = [
     "NAV_MPPI_CONFIG",
     "OFFROAD_MPPI_CONFIG",
     "Dynamics",
+    "LocalCostmap",
+    "LocalCostmapConfig",
     "MPPIConfig",
     "MPPIController",
     "NavCost",
     "NavCostWeights",
+    "NavLocalMPPIController",
     "NavMPPIController",
     "OffroadCost",
     "OffroadCostWeights",

@@ -232,7 +232,7 @@ class MPPIController:
     """Shared machinery: one :class:`MPPI` per env index, built from that env's planner view at the
     first step of each episode, warm start cleared by :meth:`episode_start`."""
 
-    needs_planner_view = True
+    view = "planner_view"
 
     def __init__(self, config: MPPIConfig, seed: int) -> None:
         self.config = config
@@ -254,7 +254,7 @@ class MPPIController:
 
     def act(self, obs: np.ndarray, views: Sequence[Any] | None) -> np.ndarray:
         if views is None:
-            raise ValueError(f"{type(self).__name__} needs planner views (needs_planner_view = True)")
+            raise ValueError(f"{type(self).__name__} needs the envs' {self.view} views")
         views = list(views)
         if len(self._planners) != len(views):
             self.reset(len(views))

@@ -19,6 +19,7 @@ from rtw.report.paper import (
     PAPER_TABLE2,
     PAPER_TASKS,
     THRESHOLDS,
+    our_method,
     task_metrics,
 )
 from rtw.report.resultset import ResultSet
@@ -54,8 +55,9 @@ def _table2_claims(rs: ResultSet, t2: pd.DataFrame) -> list[dict[str, str]]:
     out = []
     ci_rule = "paper's mean lies inside our 95 % CI of the mean over seeds (Wilson interval over episodes for 1 seed)"
     for task in PAPER_TASKS:
-        for method in ("er", "rr", "mppi", "rtw"):
-            pm, ps = PAPER_TABLE2[(task, method)]["success_rate"]
+        for paper in ("er", "rr", "mppi", "rtw"):
+            method = our_method(task, paper)
+            pm, ps = PAPER_TABLE2[(task, paper)]["success_rate"]
             claim = f"Table II {task}: {METHOD_LABELS[method]} success rate"
             m, lo, hi, n = _success_ci(rs, task, method)
             if n == 0:
@@ -73,8 +75,8 @@ def _table2_claims(rs: ResultSet, t2: pd.DataFrame) -> list[dict[str, str]]:
             paper_best = max if better == "up" else min
             pvals = {m: PAPER_TABLE2[(task, m)][metric][0] for m in ("er", "rr", "mppi", "rtw")}
             pb = paper_best(pvals, key=pvals.get)
-            paper_txt = f"RTW {pvals['rtw']:g}; paper's best: {METHOD_LABELS[pb]} {pvals[pb]:g}"
-            rows = {m: _row(t2, task, m, metric) for m in ("er", "rr", "mppi", "rtw")}
+            paper_txt = f"RTW {pvals['rtw']:g}; paper's best: {METHOD_LABELS[our_method(task, pb)]} {pvals[pb]:g}"
+            rows = {m: _row(t2, task, m, metric) for m in (our_method(task, p) for p in ("er", "rr", "mppi", "rtw"))}
             rows = {m: r for m, r in rows.items() if r is not None and np.isfinite(r["mean"])}
             if "rtw" not in rows or len(rows) < 2:
                 out.append(_claim(claim, paper_txt, f"no {task} results for RTW and a baseline yet", VERDICTS[2], rule))

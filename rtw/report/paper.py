@@ -149,13 +149,33 @@ PAPER_FIG4 = {
 """The off-road weight pattern of the paper's Fig. 4 (section IV-A, "Auxiliary Weights Evolution")."""
 
 
-METHOD_ORDER = ("er", "rr", "mppi", "rtw", "schedule", "half", "primary_only", "heuristic")
+METHOD_ORDER = ("er", "rr", "mppi_local", "mppi", "rtw", "schedule", "half", "primary_only", "heuristic")
+
+
+PAPER_MPPI_STAND_IN = {"nav": "mppi_local", "offroad": "mppi"}
+"""Which of our MPPI planners is set beside the paper's MPPI row, per task. The paper's navigation MPPI
+is a local planner that sees what the robot's lidar sees (its weakest method there); ours is
+``mppi_local`` (:mod:`rtw.mppi.local`), and the privileged ``mppi`` (whole map) is a row of its own. Off
+road there is one MPPI, on the whole heightfield."""
+
+
+def paper_method(task: str, method: str) -> str | None:
+    """The paper's Table II method that our ``method`` is compared with on ``task`` (``None``: none)."""
+    if method in ("mppi", "mppi_local"):
+        return "mppi" if PAPER_MPPI_STAND_IN.get(task) == method else None
+    return method
+
+
+def our_method(task: str, paper: str) -> str:
+    """Our method that stands for the paper's Table II method ``paper`` on ``task``."""
+    return PAPER_MPPI_STAND_IN.get(task, paper) if paper == "mppi" else paper
 
 
 METHOD_LABELS = {
     "er": "ER",
     "rr": "RR",
-    "mppi": "MPPI",
+    "mppi": "MPPI (privileged)",
+    "mppi_local": "MPPI (lidar only)",
     "rtw": "RTW",
     "schedule": "Schedule",
     "half": "Half (w=0.5)",
@@ -168,6 +188,7 @@ METHOD_COLORS = {
     "er": "tab:blue",
     "rr": "tab:orange",
     "mppi": "tab:gray",
+    "mppi_local": "black",
     "rtw": "tab:red",
     "schedule": "tab:green",
     "half": "tab:purple",

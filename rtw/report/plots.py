@@ -141,11 +141,12 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
         for method in rs.methods(task):
             color = METHOD_COLORS.get(method, None)
             name = METHOD_LABELS.get(method, method)
-            if method in ("mppi", "heuristic"):  # no training: a level, not a curve
+            if method in ("mppi", "mppi_local", "heuristic"):  # no training: a level, not a curve
                 s = fin.loc[fin["method"] == method, "success_rate"].to_numpy(float)
                 if s.size:
-                    label = f"{name} (planner)" if method == "mppi" else name
-                    ax.axhline(100 * s.mean(), color=color, ls="--" if method == "mppi" else ":", lw=1.4, label=label)
+                    planner = method != "heuristic"
+                    label = f"{name}, planner" if planner else name
+                    ax.axhline(100 * s.mean(), color=color, ls="--" if planner else ":", lw=1.4, label=label)
                 continue
             if not has_curve:
                 continue

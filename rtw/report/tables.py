@@ -30,6 +30,8 @@ from rtw.report.paper import (
     TABLE1_LABELS,
     TASK_LABELS,
     THRESHOLDS,
+    our_method,
+    paper_method,
     task_metrics,
 )
 from rtw.report.resultset import ResultSet
@@ -143,7 +145,7 @@ def table2(rs: ResultSet) -> pd.DataFrame:
                 if f"{metric}_mean" not in a:
                     continue
                 lo, hi = mean_ci(g[metric].to_numpy(float))
-                paper = PAPER_TABLE2.get((task, a["method"]), {}).get(metric, (np.nan, np.nan))
+                paper = PAPER_TABLE2.get((task, paper_method(task, a["method"])), {}).get(metric, (np.nan, np.nan))
                 rows.append(
                     {
                         "profile": rs.profile,
@@ -174,7 +176,8 @@ def table2_display(t2: pd.DataFrame, rs: ResultSet) -> tuple[list[tuple[str, pd.
         sub = t2[t2["task"] == task]
         methods = [m for m in METHOD_ORDER if m in set(sub["method"])]
         if task in PAPER_TASKS:
-            methods = [m for m in METHOD_ORDER if m in methods or m in ("er", "rr", "mppi", "rtw")]
+            paper_rows = {our_method(task, m) for m in ("er", "rr", "mppi", "rtw")}
+            methods = [m for m in METHOD_ORDER if m in methods or m in paper_rows]
         if sub.empty:
             missing.append(f"no {task} results yet")
         rows = []
@@ -183,7 +186,7 @@ def table2_display(t2: pd.DataFrame, rs: ResultSet) -> tuple[list[tuple[str, pd.
             for metric, header, _, better in task_metrics(task):
                 arrow = "↑" if better == "up" else "↓"
                 r = sub[(sub["method"] == method) & (sub["metric"] == metric)]
-                paper = PAPER_TABLE2.get((task, method), {}).get(metric)
+                paper = PAPER_TABLE2.get((task, paper_method(task, method)), {}).get(metric)
                 if len(r):
                     row["Seeds"] = int(r.iloc[0]["n_seeds"])
                     row[f"{header} {arrow} ours"] = fmt_pm(r.iloc[0]["mean"], r.iloc[0]["std"])

@@ -37,8 +37,9 @@ Reward terms (``info["reward_<term>"]``, coefficients in :class:`NavConfig`; ER 
 Episode metrics (``info["metrics"]`` at episode end): :data:`METRICS`.
 
 The package: ``config`` (:class:`NavConfig`, the reward terms, the metrics), ``lidar``, ``footprint``,
-``view`` (:class:`NavPlannerView`, what MPPI may see), ``vec_env`` (:class:`NavigationVecEnv`,
-:func:`make_vec`) and ``gym_env`` (:class:`NavigationEnv`, one robot as a ``gymnasium.Env``).
+``view`` (:class:`NavPlannerView` and :class:`NavSensorView`, what MPPI may see), ``vec_env``
+(:class:`NavigationVecEnv`, :func:`make_vec`) and ``gym_env`` (:class:`NavigationEnv`, one robot as a
+``gymnasium.Env``).
 """
 
 from rtw.envs.navigation.config import EVAL_INSTANCES, METRICS, REWARD_SPEC, NavConfig
@@ -46,7 +47,7 @@ from rtw.envs.navigation.footprint import footprint_hits
 from rtw.envs.navigation.gym_env import NavigationEnv
 from rtw.envs.navigation.lidar import cast_rays, map_ranges
 from rtw.envs.navigation.vec_env import NavigationVecEnv, make_vec
-from rtw.envs.navigation.view import NavPlannerView
+from rtw.envs.navigation.view import NavPlannerView, NavSensorView
 
 __all__ = [
     "EVAL_INSTANCES",
@@ -54,6 +55,7 @@ __all__ = [
     "REWARD_SPEC",
     "NavConfig",
     "NavPlannerView",
+    "NavSensorView",
     "NavigationEnv",
     "NavigationVecEnv",
     "cast_rays",

@@ -19,7 +19,7 @@ from rtw.envs import maps
 from rtw.envs.navigation.config import EVAL_INSTANCES, REWARD_SPEC, NavConfig
 from rtw.envs.navigation.footprint import footprint_hits
 from rtw.envs.navigation.lidar import cast_rays
-from rtw.envs.navigation.view import NavPlannerView
+from rtw.envs.navigation.view import NavPlannerView, NavSensorView
 
 _INFO_KEYS = tuple(f"reward_{t}" for t in REWARD_SPEC.terms)  # the four per-step info entries
 
@@ -405,10 +405,11 @@ class NavigationVecEnv(VecEnv):
         else:
             setattr(self, attr_name, value)
 
-    _ENV_METHODS = ("planner_view", "render_rgb", "map_of")
+    _ENV_METHODS = ("planner_view", "sensor_view", "render_rgb", "map_of")
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list:
-        """Per-env methods: ``planner_view``, ``render_rgb``, ``map_of`` (each takes the env index first)."""
+        """Per-env methods: ``planner_view``, ``sensor_view``, ``render_rgb``, ``map_of`` (each takes the env
+        index first)."""
         if method_name not in self._ENV_METHODS:
             raise AttributeError(f"unknown env method {method_name!r}; available: {self._ENV_METHODS}")
         fn = getattr(self, method_name)
@@ -425,6 +426,22 @@ class NavigationVecEnv(VecEnv):
     def map_of(self, i: int) -> maps.NavMap:
         """The map env ``i`` is playing."""
         return self._maps[i]
+
+    def sensor_view(self, i: int) -> NavSensorView:
+        """Env ``i``'s current lidar scan, pose, goal and limits, without the map (:class:`NavSensorView`)."""
+        cfg = self.cfg
+        return NavSensorView(
+            ranges=self.ranges[i].copy(),
+            beam_angles=self.beam_angles.copy(),
+            range_max=cfg.range_max_m,
+            pose=tuple(float(v) for v in self.pose[i]),
+            goal=tuple(float(v) for v in self.goal[i]),
+            goal_radius=cfg.goal_radius_m,
+            robot_radius=cfg.robot_radius,
+            v_max=cfg.v_max,
+            omega_max=cfg.omega_max,
+            dt=cfg.control_dt,
+        )
 
     def planner_view(self, i: int) -> NavPlannerView:
         """Privileged map, distance field, pose, goal and limits of env ``i`` (:class:`NavPlannerView`)."""

@@ -1,4 +1,6 @@
-"""What a planner (MPPI) may see of one navigation env: the map, its distance field, pose and limits."""
+"""What a planner (MPPI) may see of one navigation env: everything (:class:`NavPlannerView`: the map,
+its distance field, pose and limits) or what the robot senses (:class:`NavSensorView`: its lidar scan,
+pose, goal and limits, no map)."""
 
 from __future__ import annotations
 
@@ -74,3 +76,39 @@ class NavPlannerView:
             self.occupancy, self.cell_size, self.origin, x, y, yaw, 0.5 * self.length, 0.5 * self.width
         )
         return hits
+
+
+@dataclass(frozen=True)
+class NavSensorView:
+    """What the robot itself knows at one step of one env: its lidar scan, pose, goal and limits. No map.
+
+    A planner given only this (:class:`rtw.mppi.local.NavLocalMPPIController`) cannot read the map:
+    the view holds none of it.
+
+    :param ranges: (n_beams,) lidar ranges [m], ``range_max`` where a beam hit nothing.
+    :param beam_angles: (n_beams,) beam directions [rad] in the robot frame (0 = straight ahead).
+    :param range_max: lidar range [m].
+    :param pose: (x, y, yaw) of the robot [m, m, rad] (odometry / localisation).
+    :param goal: (x, y) of the goal [m]; ``goal_radius`` success radius [m].
+    :param robot_radius: circumscribed radius of the footprint [m].
+    :param v_max: top speed [m/s]; ``omega_max`` top turn rate [rad/s]; ``dt`` control period [s].
+    """
+
+    ranges: np.ndarray
+    beam_angles: np.ndarray
+    range_max: float
+    pose: tuple[float, float, float]
+    goal: tuple[float, float]
+    goal_radius: float
+    robot_radius: float
+    v_max: float
+    omega_max: float
+    dt: float
+
+    def hits(self) -> np.ndarray:
+        """(n_hits, 2) world positions [m] of the scan's returns (beams that hit something)."""
+        x, y, yaw = self.pose
+        ranges = np.asarray(self.ranges, dtype=np.float64)
+        hit = ranges < self.range_max - 1e-6
+        ang = yaw + np.asarray(self.beam_angles, dtype=np.float64)[hit]
+        return np.stack([x + ranges[hit] * np.cos(ang), y + ranges[hit] * np.sin(ang)], axis=1)
