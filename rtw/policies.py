@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import pickle
+import re
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -38,12 +39,17 @@ class _SpacesOnly(gym.Env):
 
 
 def _same_zip_members(data: bytes, path: Path) -> bool:
-    """Whether the zip file ``path`` holds the same members as the zip bytes ``data`` (dates aside)."""
+    """Whether the zip file ``path`` holds the same members as the zip bytes ``data``, dates and the
+    memory addresses in SB3's class descriptions aside."""
     if not path.exists():
         return False
+
+    def member(z: zipfile.ZipFile, name: str) -> bytes:
+        return re.sub(rb" at 0x[0-9a-f]+", b"", z.read(name))
+
     with zipfile.ZipFile(io.BytesIO(data)) as a, zipfile.ZipFile(path) as b:
         names = sorted(a.namelist())
-        return names == sorted(b.namelist()) and all(a.read(n) == b.read(n) for n in names)
+        return names == sorted(b.namelist()) and all(member(a, n) == member(b, n) for n in names)
 
 
 def export_student(checkpoint: str | Path, dest: str | Path) -> list[Path]:
