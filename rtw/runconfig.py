@@ -168,6 +168,9 @@ class RunConfig:
     eval: EvalConfig = field(default_factory=EvalConfig)
     env: dict[str, Any] = field(default_factory=dict)
     """Overrides of the task's config dataclass for training and evaluation."""
+    fixed_weights: list[float] | None = None
+    """ER method: the fixed weights, one per auxiliary term in [0, 1] (default: the task's expert
+    weights); the weight-landscape profiles (``rtw/profiles/landscape/``) set it."""
     schedule_start: list[float] | None = None
     """Schedule method: first weights (default: expert weights)."""
     schedule_end: list[float] | None = None
@@ -194,6 +197,8 @@ class RunConfig:
             raise ValueError(f"total_timesteps must be >= 1, got {self.total_timesteps}")
         if self.checkpoint_every < 1:
             raise ValueError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
+        if self.fixed_weights is not None and self.method != "er":
+            raise ValueError(f"fixed_weights is a setting of the 'er' method, not of {self.method!r}")
         if not 0 < self.schedule_fraction <= 1:
             raise ValueError(f"schedule_fraction must be in (0, 1], got {self.schedule_fraction}")
 

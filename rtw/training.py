@@ -60,7 +60,7 @@ def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
     """The weight source of ``cfg.method`` for a task with reward terms ``spec``."""
     k = spec.n_aux
     if cfg.method == "er":
-        return Fixed(spec.expert_weights)
+        return Fixed(spec.expert_weights if cfg.fixed_weights is None else spec.validate_weights(cfg.fixed_weights))
     if cfg.method == "half":
         return Fixed(np.full(k, 0.5))
     if cfg.method == "primary_only":

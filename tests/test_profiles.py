@@ -6,6 +6,7 @@ from rtw import envs
 from rtw.experiments import PROFILE_DIR as PROFILES_DIR
 from rtw.experiments import PROFILES, load_profile
 from rtw.report import PAPER_TABLE1
+from rtw.runconfig import RunConfig
 
 
 def resolved(cfg, key):
@@ -75,3 +76,30 @@ def test_ablation_profiles_change_one_teacher_setting_of_quick():
         changed = [k for k, v in vars(cfg.teacher).items() if v != getattr(quick.teacher, k)]
         assert len(changed) == 1, (f.name, changed)
         assert cfg.student == quick.student and cfg.total_timesteps == quick.total_timesteps
+
+
+def test_landscape_profiles_differ_from_quick_in_exactly_the_weights():
+    """The 2-level factorial over (collision, progress, safety): six profiles of ER with fixed weights; the
+    corners (1, 1, 1) and (0, 0, 0) are quick's er and primary_only runs."""
+    from itertools import product
+
+    from rtw.envs.navigation import REWARD_SPEC
+    from rtw.training import make_weight_source
+
+    quick = load_profile("quick").run_config("nav", "er", 0).to_dict()
+    files = sorted((Path(PROFILES_DIR) / "landscape").glob("nav_landscape_*.toml"))
+    seen = set()
+    for f in files:
+        p = load_profile(f)
+        assert (p.tasks, p.methods, p.seeds) == (["nav"], ["er"], [0, 1, 2, 3, 4]), f.name
+        cfg = p.run_config("nav", "er", 2)
+        d = cfg.to_dict()
+        assert {k for k in d if d[k] != quick[k]} == {"fixed_weights", "seed"}, f.name
+        w = tuple(make_weight_source(cfg, REWARD_SPEC).weights)
+        assert w == tuple(cfg.fixed_weights) and f.stem == "nav_landscape_" + "_".join(
+            f"{t[0]}{int(v)}" for t, v in zip(REWARD_SPEC.auxiliary, w, strict=True)
+        )
+        seen.add(w)
+    assert seen == set(product((0.0, 1.0), repeat=3)) - {(1.0, 1.0, 1.0), (0.0, 0.0, 0.0)}
+    with pytest.raises(ValueError, match="setting of the 'er' method"):
+        RunConfig(task="nav", method="rtw", fixed_weights=[0.0, 1.0, 1.0])

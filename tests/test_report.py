@@ -302,3 +302,45 @@ def test_make_figures_reproduces_the_committed_tables(tmp_path):
         fresh = tmp_path / "figures" / path.name
         assert fresh.exists(), path.name
         assert fresh.read_bytes() == path.read_bytes(), path.name
+
+
+def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
+    """A 2^3 landscape built so that success = 0.6 + 0.2 collision - 0.1 safety (+ a seed offset): the
+    effects are +20, 0 and -10 points and no interaction; RTW's final weights come from its progress."""
+    from itertools import product
+
+    from rtw.report import landscape
+
+    data = tmp_path / "data"
+
+    def write(profile: str, method: str, seed: int, success: float) -> None:
+        folder = data / profile / "nav" / method / f"seed{seed}"
+        folder.mkdir(parents=True)
+        summary = {"success_rate": success, "time_s": 5.0, "dist_to_goal_m": 1.0, "avg_speed_mps": 1.5}
+        (folder / "eval.json").write_text(json.dumps({"summary": summary, "episodes": []}))
+
+    for c, p, s in product((0, 1), repeat=3):
+        profile = {(1, 1, 1): "quick", (0, 0, 0): "quick"}.get((c, p, s), f"nav_landscape_c{c}_p{p}_s{s}")
+        method = {(1, 1, 1): "er", (0, 0, 0): "primary_only"}.get((c, p, s), "er")
+        for seed in range(3):
+            write(profile, method, seed, 0.6 + 0.2 * c - 0.1 * s + 0.01 * seed)
+    for seed in range(3):
+        write("quick", "half", seed, 0.7)
+        folder = data / "quick" / "nav" / "rtw" / f"seed{seed}"
+        folder.mkdir(parents=True)
+        pd.DataFrame(
+            {"iteration": [0, 1], "w_collision": [0.5, 0.9], "w_progress": [0.5, 0.1], "w_safety": [0.5, 0.3]}
+        ).to_csv(folder / "progress.csv", index=False)
+    runs = landscape.landscape_runs(data)
+    table = landscape.landscape_table(runs)
+    assert len(table) == 9 and table.iloc[0]["weights"] == "(1, 0, 0)" and (table["n_seeds"] == 3).all()
+    assert table.iloc[0]["success_mean"] == pytest.approx(0.81)
+    effects = landscape.factorial_effects(runs).set_index("effect")
+    assert effects.loc["collision", "effect_mean"] == pytest.approx(0.2)
+    assert effects.loc["progress", "effect_mean"] == pytest.approx(0.0, abs=1e-12)
+    assert effects.loc["safety", "effect_mean"] == pytest.approx(-0.1)
+    assert effects.loc[effects["order"] > 1, "effect_mean"].abs().max() < 1e-12
+    rtw_w = landscape.rtw_final_weights(data)
+    assert rtw_w[["w_collision", "w_progress", "w_safety"]].to_numpy().tolist() == [[0.9, 0.1, 0.3]] * 3
+    note = landscape.landscape_note(table, landscape.factorial_effects(runs), rtw_w)
+    assert "Best fixed weighting so far: (1, 0, 0) at 81.0 %" in note and "collision +20.0" in note

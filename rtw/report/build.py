@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from rtw import results
-from rtw.report import tables
+from rtw.report import landscape, tables
 from rtw.report.claims import VERDICTS, claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
 from rtw.report.offroad import write_offroad_tables
@@ -32,6 +32,7 @@ ARTEFACTS = {
     "compute_cost": "Measured wall-clock and CPU time per training run, per result set and task",
     "offroad_calibration": "Off-road task calibration: heuristic, MPPI and ER against their targets (issue 13)",
     "table2_offroad_v1": "Table II, off-road half, of the first off-road task (hills_v1, data/offroad_v1)",
+    "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
 }
 
 
@@ -139,6 +140,26 @@ def make_all(
     written += write_table(out, "compute_cost", ct, ct_disp, "Compute cost measured here", "data/", ct_note)
 
     written += write_offroad_tables(data_dir, out, rs.profile)
+
+    runs = landscape.landscape_runs(data_dir, rs.profile)
+    lt, eff = landscape.landscape_table(runs), landscape.factorial_effects(runs)
+    rtw_w = landscape.rtw_final_weights(data_dir, rs.profile)
+    land_disp = [("Fixed weightings", landscape.landscape_display(lt) if len(lt) else pd.DataFrame())]
+    if len(eff):
+        land_disp.append(("Factorial effects (points of success)", landscape.effects_display(eff)))
+    land_note = (
+        "ER with every fixed weighting of the 2^3 factorial over (collision, progress, safety), and the centre "
+        "0.5; (1, 1, 1) is ER, (0, 0, 0) primary only, both from the base profile, the other corners from "
+        "`rtw/profiles/landscape/`. Final success on the 100 held-out maps, 95 % bootstrap CI over seeds.\n\n"
+        + landscape.landscape_note(lt, eff, rtw_w)
+    )
+    written += write_table(out, "weight_landscape", lt, land_disp, "Navigation weight landscape", label, land_note)
+    rtw_nav = (
+        rs.final[(rs.final["task"] == "nav") & (rs.final["method"] == "rtw")]["success_rate"]
+        if len(rs.final)
+        else pd.Series(dtype=float)
+    )
+    written += save_figure(landscape.plot_landscape(lt, eff, rtw_w, rtw_nav), out, "weight_landscape", label)
     written += save_figure(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += save_figure(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
 
