@@ -74,6 +74,8 @@ def test_ablation_profiles_change_one_teacher_setting_of_quick():
         p = load_profile(f)
         cfg = p.run_config("nav", "rtw", 0)
         changed = [k for k, v in vars(cfg.teacher).items() if v != getattr(quick.teacher, k)]
+        if "reward" in changed:  # another teacher reward comes with the scale that puts it on the same size
+            changed.remove("reward_scale")
         assert len(changed) == 1, (f.name, changed)
         assert cfg.student == quick.student and cfg.total_timesteps == quick.total_timesteps
 
@@ -103,3 +105,16 @@ def test_landscape_profiles_differ_from_quick_in_exactly_the_weights():
     assert seen == set(product((0.0, 1.0), repeat=3)) - {(1.0, 1.0, 1.0), (0.0, 0.0, 0.0)}
     with pytest.raises(ValueError, match="setting of the 'er' method"):
         RunConfig(task="nav", method="rtw", fixed_weights=[0.0, 1.0, 1.0])
+
+
+def test_misspecified_profile_changes_only_the_safety_term():
+    quick = load_profile("quick")
+    p = load_profile(Path(PROFILES_DIR) / "misspecified" / "nav_misspecified.toml")
+    assert (p.tasks, p.methods, len(p.seeds)) == (["nav"], ["er", "rtw"], 5)
+    for method in p.methods:
+        mine, base = p.run_config("nav", method, 0).to_dict(), quick.run_config("nav", method, 0).to_dict()
+        assert {k for k in mine if mine[k] != base[k]} == {"env"}
+        assert {k: v for k, v in mine["env"].items() if base["env"].get(k) != v} == {
+            "safety_mode": "time",
+            "safety_coef": 10.0,
+        }

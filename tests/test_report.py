@@ -344,3 +344,28 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
     assert rtw_w[["w_collision", "w_progress", "w_safety"]].to_numpy().tolist() == [[0.9, 0.1, 0.3]] * 3
     note = landscape.landscape_note(table, landscape.factorial_effects(runs), rtw_w)
     assert "Best fixed weighting so far: (1, 0, 0) at 81.0 %" in note and "collision +20.0" in note
+
+
+def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
+    from rtw.report import misspecified
+
+    data = tmp_path / "data"
+    for profile, method, levels in (
+        ("nav_misspecified", "er", [0.2, 0.3, 0.1]),
+        ("nav_misspecified", "rtw", [0.6, 0.7, 0.5]),
+    ):
+        for seed, level in enumerate(levels):
+            folder = data / profile / "nav" / method / f"seed{seed}"
+            folder.mkdir(parents=True)
+            (folder / "eval.json").write_text(json.dumps({"summary": {"success_rate": level}, "episodes": []}))
+            pd.DataFrame({"iteration": [0, 1], "timesteps": [10, 20], "w_safety": [0.5, 0.1]}).to_csv(
+                folder / "progress.csv", index=False
+            )
+    t = misspecified.misspecified_table(data)
+    rtw = t[t["method"] == "rtw"].iloc[0]
+    assert rtw["n_seeds"] == 3 and rtw["success_mean"] == pytest.approx(0.6)
+    assert rtw["rtw_minus_er"] == pytest.approx(0.4) and rtw["diff_ci_low"] > 0
+    assert np.isnan(t[t["method"] == "er"].iloc[0]["rtw_minus_er"])
+    fig = misspecified.plot_wrong_term_weight(data)
+    (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() > 1.5]
+    np.testing.assert_allclose(line.get_ydata(), [0.5, 0.1])

@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from rtw import results
-from rtw.report import landscape, tables
+from rtw.report import landscape, misspecified, tables
 from rtw.report.claims import VERDICTS, claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
 from rtw.report.offroad import write_offroad_tables
@@ -32,6 +32,7 @@ ARTEFACTS = {
     "compute_cost": "Measured wall-clock and CPU time per training run, per result set and task",
     "offroad_calibration": "Off-road task calibration: heuristic, MPPI and ER against their targets (issue 13)",
     "table2_offroad_v1": "Table II, off-road half, of the first off-road task (hills_v1, data/offroad_v1)",
+    "misspecified_expert": "Navigation with a mis-specified safety term: ER vs RTW, and RTW's weight on the term",
     "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
 }
 
@@ -160,6 +161,20 @@ def make_all(
         else pd.Series(dtype=float)
     )
     written += save_figure(landscape.plot_landscape(lt, eff, rtw_w, rtw_nav), out, "weight_landscape", label)
+
+    mt = misspecified.misspecified_table(data_dir, rs.profile)
+    mt_note = (
+        "ER and RTW trained with a mis-specified safety term (`rtw/profiles/misspecified/nav_misspecified.toml`: "
+        "paid per safe second at ten times its coefficient), beside both with the correct terms; final success on "
+        "the 100 held-out maps, 95 % bootstrap CIs over seeds. Shown as measured, whatever the outcome.\n\n"
+    )
+    if not (Path(data_dir) / misspecified.PROFILE).exists():
+        mt_note += f"- **no runs with the mis-specified expert yet** (expected under data/{misspecified.PROFILE}/)\n\n"
+    mt_disp = misspecified.misspecified_display(mt) if len(mt) else pd.DataFrame()
+    written += write_table(
+        out, "misspecified_expert", mt, mt_disp, "A mis-specified expert (navigation)", label, mt_note
+    )
+    written += save_figure(misspecified.plot_wrong_term_weight(data_dir, rs.profile), out, "misspecified_expert", label)
     written += save_figure(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += save_figure(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
 

@@ -1,0 +1,121 @@
+"""A wrong expert on navigation (issue 14): ER and RTW with the same mis-specified safety term.
+
+Reads ``data/nav_misspecified/nav/{er,rtw}/`` (profile ``rtw/profiles/misspecified/nav_misspecified.toml``)
+beside the base profile's ER and RTW with the correct terms: final success with 95 % CIs, RTW minus ER
+on the shared seeds, and RTW's weight on the wrong term over training.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
+
+from rtw import results
+from rtw.report.format import fmt
+from rtw.results import diff_ci, mean_ci
+
+PROFILE = "nav_misspecified"
+WRONG_TERM = "safety"
+
+
+def misspecified_table(data_dir: str | Path, base: str = "quick") -> pd.DataFrame:
+    """One row per (result set, method) of ER and RTW, wrong expert and correct one: seeds, success mean
+    and 95 % CI (fractions); on the wrong expert's rows, RTW minus ER over the seeds both have."""
+    root = Path(data_dir)
+    rows = []
+    finals = {}
+    for profile, expert in ((PROFILE, "mis-specified (safety per second, x10)"), (base, "correct (quick)")):
+        fin = results.final_table(root, profile) if (root / profile).exists() else pd.DataFrame()
+        fin = fin[fin["task"] == "nav"] if len(fin) else fin
+        finals[profile] = fin
+        for method in ("er", "rtw"):
+            g = fin[fin["method"] == method].sort_values("seed") if len(fin) else fin
+            if g.empty:
+                continue
+            x = g["success_rate"].to_numpy(float)
+            lo, hi = mean_ci(x)
+            rows.append(
+                {
+                    "expert": expert,
+                    "profile": profile,
+                    "method": method,
+                    "n_seeds": len(x),
+                    "seeds": " ".join(map(str, g["seed"])),
+                    "success_mean": float(x.mean()),
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "rtw_minus_er": np.nan,
+                    "diff_ci_low": np.nan,
+                    "diff_ci_high": np.nan,
+                }
+            )
+    fin = finals[PROFILE]
+    if len(fin) and {"er", "rtw"} <= set(fin["method"]):
+        er = fin[fin["method"] == "er"].set_index("seed")["success_rate"]
+        rtw = fin[fin["method"] == "rtw"].set_index("seed")["success_rate"]
+        shared = sorted(set(er.index) & set(rtw.index))
+        if shared:
+            d = diff_ci(rtw.loc[shared].to_numpy(float), er.loc[shared].to_numpy(float))
+            for r in rows:
+                if r["profile"] == PROFILE and r["method"] == "rtw":
+                    r["rtw_minus_er"], r["diff_ci_low"], r["diff_ci_high"] = d
+    return pd.DataFrame(rows)
+
+
+def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
+    pct = lambda v: fmt(100 * v, 1)  # noqa: E731
+    return pd.DataFrame(
+        {
+            "Expert": table["expert"],
+            "Method": table["method"].str.upper(),
+            "Seeds": table["n_seeds"],
+            "Success % [95 % CI]": [
+                f"{pct(m)} [{pct(lo)}, {pct(hi)}]"
+                for m, lo, hi in zip(table["success_mean"], table["ci_low"], table["ci_high"], strict=True)
+            ],
+            "RTW − ER (points) [95 % CI]": [
+                "" if not np.isfinite(d) else f"{100 * d:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}]"
+                for d, lo, hi in zip(table["rtw_minus_er"], table["diff_ci_low"], table["diff_ci_high"], strict=True)
+            ],
+        }
+    )
+
+
+def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
+    """RTW's weight on the safety term over training: with the wrong expert and with the correct one
+    (mean over seeds, each seed faint)."""
+    root = Path(data_dir)
+    fig = Figure(figsize=(6.5, 3.6))
+    ax = fig.subplots()
+    drawn = False
+    for profile, color, label in (
+        (PROFILE, "tab:red", "mis-specified safety (x10 per second)"),
+        (base, "0.4", "correct terms (quick)"),
+    ):
+        prog = results.progress_table(root, profile) if (root / profile).exists() else pd.DataFrame()
+        col = f"w_{WRONG_TERM}"
+        if prog.empty or col not in prog:
+            continue
+        prog = prog[(prog["task"] == "nav") & (prog["method"] == "rtw")]
+        if prog.empty:
+            continue
+        for _, g in prog.groupby("seed"):
+            ax.plot(g["timesteps"] / 1e6, g[col], color=color, alpha=0.2, lw=0.7)
+        mean = prog.groupby("timesteps")[col].mean()
+        ax.plot(
+            mean.index / 1e6, mean.to_numpy(), color=color, lw=1.8, label=f"{label}, {prog['seed'].nunique()} seeds"
+        )
+        drawn = True
+    if drawn:
+        ax.legend(fontsize=7, loc="best")
+    else:
+        ax.text(0.5, 0.5, f"no RTW runs yet under data/{PROFILE}/", ha="center", va="center", transform=ax.transAxes)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("environment steps (M)")
+    ax.set_ylabel(f"RTW weight on {WRONG_TERM}")
+    ax.set_title("A wrong expert: does the teacher turn the wrong term down?", fontsize=9)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig
