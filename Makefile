@@ -18,7 +18,7 @@ LAB_FLAGS ?=
 export MPLBACKEND := Agg
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: help setup test lint format figures notebooks notebooks-check lab reproduce sweep status collect benchmarks clean
+.PHONY: help setup test lint format figures notebooks notebooks-check lab reproduce sweep status collect park benchmarks clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-16s %s\n", $$1, $$2}'
@@ -66,11 +66,14 @@ lab: $(STAMP)  ## open JupyterLab on the notebooks (as root too; LAB_FLAGS=--no-
 sweep: $(STAMP)  ## train the sweep of PROFILE (default quick) into OUT (default runs/), resuming
 	$(BIN)/rtw sweep --profile $(PROFILE) --out $(OUT)
 
-status: $(STAMP)  ## what is done, running, partial or missing in the sweep of PROFILE
+status: $(STAMP)  ## what is done, running, partial, parked, committed or missing in the sweep of PROFILE
 	$(BIN)/rtw status --profile $(PROFILE) --out $(OUT)
 
 collect: $(STAMP)  ## copy the small result files of PROFILE from OUT into data/
 	$(BIN)/rtw collect --profile $(PROFILE) --out $(OUT) --data data
+
+park: $(STAMP)  ## copy PROFILE's unfinished runs to data/_inflight to commit (a sweep elsewhere resumes them)
+	$(BIN)/rtw park --profile $(PROFILE) --out $(OUT) --data data
 
 reproduce: sweep collect figures  ## retrain the sweep of PROFILE, collect it into data/, regenerate figures
 

@@ -154,9 +154,19 @@ def _parser() -> argparse.ArgumentParser:
         help="also write the summary and every episode to this JSON file (default: print the summary only)",
     )
 
-    st = command("status", "what is done, running, partial or missing in the sweep of a profile")
+    st = command("status", "what is done, running, partial, parked, committed or missing in the sweep of a profile")
     profile_option(st)
     out_option(st)
+    st.add_argument("--data", default="data", help="committed results and parked runs (<data>/_inflight) to count too")
+
+    pk = command(
+        "park",
+        "copy a profile's unfinished runs (checkpoints included) to <data>/_inflight to commit, so that a sweep on "
+        "another machine resumes them; drops parked runs since collected",
+    )
+    profile_option(pk)
+    out_option(pk)
+    pk.add_argument("--data", default="data", help="folder of committed results (written: <data>/_inflight/...)")
 
     c = command("collect", "copy the small result files of a profile's run folders into data/")
     profile_option(c)
@@ -239,12 +249,19 @@ def _dispatch(args: argparse.Namespace) -> int:
             )
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
-        rows = experiments.status(args.profile, args.out)
+        rows = experiments.status(args.profile, args.out, args.data)
         counts: dict[str, int] = {}
         for job, state in rows:
             counts[state] = counts.get(state, 0) + 1
             print(f"{state:8s} {job.task}/{job.method}/seed{job.seed}")
         print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
+        return 0
+    if args.command == "park":
+        from rtw.parking import park
+
+        name = experiments.load_profile(args.profile).name
+        parked, removed = park(args.out, name, args.data)
+        print(f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{name}; removed {len(removed)} collected")
         return 0
     if args.command == "evaluate":
         from rtw.evaluate import evaluate_run, evaluate_trained

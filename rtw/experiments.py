@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from rtw.config import check_fields, check_names, field_names
+from rtw.parking import INFLIGHT, parked, unpark
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
 from rtw.runfiles import config_as_saved, write_json
 from rtw.sweep_progress import LOG_NAME, SweepMonitor
@@ -423,12 +424,16 @@ def sweep(
     only: Iterable[Job] | None = None,
     echo: Any = print,
     progress_every_s: float = 60.0,
+    data: str | Path | None = "data",
 ) -> list[dict[str, Any]]:
     """Run every unfinished job of a profile; finished jobs are skipped, partial ones resumed.
 
     Every ``progress_every_s`` (0: never) each run in flight is shown through ``echo`` (task, method,
     seed, steps, success; :mod:`rtw.sweep_progress`); those lines and every finished-run line are
     appended to ``<out>/<profile>/sweep.log``.
+
+    :param data: where runs parked by another machine wait (``<data>/_inflight``, :mod:`rtw.parking`):
+        they are copied into ``out`` first and resumed; ``None`` skips that.
 
     :param workers: parallel processes for the local backend (one run per core).
     :param backend: ``"local"`` (a process pool) or ``"ray"``: one Ray task of 1 CPU per run, on the
@@ -439,6 +444,10 @@ def sweep(
     """
     profile = load_profile(profile_name)
     out = Path(out)
+    if data is not None:
+        picked = unpark(out, profile.name, data)
+        if picked:
+            echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
     jobs = list(only) if only is not None else profile.jobs()
     for job in jobs:
         validate_job(job)
@@ -517,7 +526,19 @@ def _echo_result(r: dict[str, Any], echo: Any) -> dict[str, Any]:
     return r
 
 
-def status(profile_name: str, out: str | Path = "runs") -> list[tuple[Job, str]]:
-    """The state of every job of a profile (see :func:`job_state`)."""
+def status(profile_name: str, out: str | Path = "runs", data: str | Path | None = "data") -> list[tuple[Job, str]]:
+    """The state of every job of a profile (see :func:`job_state`); with ``data``, a job that ``out`` does
+    not have is ``committed`` if its result is in ``<data>/<profile>/`` and ``parked`` if it waits in
+    ``<data>/_inflight`` (:mod:`rtw.parking`)."""
     profile = load_profile(profile_name)
-    return [(j, job_state(j, Path(out), profile.name)) for j in profile.jobs()]
+    waiting = parked(profile.name, data) if data is not None else set()
+    rows = []
+    for j in profile.jobs():
+        state = job_state(j, Path(out), profile.name)
+        if state in ("missing", "partial") and data is not None:
+            if (j.folder(Path(data), profile.name) / "eval.json").exists():
+                state = "committed"
+            elif state == "missing" and (j.task, j.method, j.seed) in waiting:
+                state = "parked"
+        rows.append((j, state))
+    return rows

@@ -214,6 +214,7 @@ def test_collect_accepts_a_profile_file(tmp_path):
         "config.json",
         "eval.json",
         "eval_100.json",
+        "policy.zip",  # seed 0 is shipped
         "progress.csv",
         "provenance.json",
     ]
@@ -268,3 +269,38 @@ def test_in_flight_line_reads_progress_of_a_locked_run(tmp_path):
     (folder / "progress.csv").write_text("iteration,timesteps,success_rate,wall_s\n0,1500000,0.5,600\n")
     line = read_in_flight(folder, "nav/er/seed0", now=(folder / "lock").stat().st_mtime + 120).line()
     assert line.endswith("2.0 min, ~10.0 min left")
+
+
+def test_parked_runs_resume_on_another_machine(tmp_path):
+    """A sweep killed on one machine, its unfinished runs parked in data/_inflight, resumed from an empty
+    runs/ elsewhere: the result equals the uninterrupted run (nav resumes step for step)."""
+    import pandas as pd
+
+    from rtw.experiments import status
+    from rtw.parking import park
+    from rtw.results import collect
+    from rtw.training import Run
+
+    job = Job("nav", "rtw", 0)
+    profile = tmp_path / "parktest.toml"
+    profile.write_text('extends = "smoke"\n[nav]\ntotal_timesteps = 1024\ncheckpoint_every = 2\n')
+    full = sweep(profile, tmp_path / "full", workers=1, only=[job], echo=lambda s: None, data=None)
+    cfg = load_profile(profile).run_config("nav", "rtw", 0)
+    first = tmp_path / "machine1"
+    Run(cfg, job.folder(first, "parktest")).train(stop_after_iterations=5)  # killed after iteration 5
+    data = tmp_path / "data"
+    (parked_runs, _) = park(first, "parktest", data)
+    assert len(parked_runs) == 1 and (parked_runs[0] / "checkpoint.pt").exists()
+    assert dict(status(profile, tmp_path / "machine2", data))[job] == "parked"
+    lines = []
+    sweep(profile, tmp_path / "machine2", workers=1, only=[job], echo=lines.append, data=data)
+    assert any("resuming 1 runs parked" in x for x in lines)
+    drop = ["wall_s", "rollout_s", "cpu_s"]
+    a = pd.read_csv(job.folder(tmp_path / "full", "parktest") / "progress.csv").drop(columns=drop)
+    b = pd.read_csv(job.folder(tmp_path / "machine2", "parktest") / "progress.csv").drop(columns=drop)
+    pd.testing.assert_frame_equal(a, b)
+    assert full and "error" not in full[0]
+    collect(tmp_path / "machine2", "parktest", data)
+    _, removed = park(tmp_path / "machine2", "parktest", data)
+    assert len(removed) == 1 and not (data / "_inflight" / "parktest").exists()
+    assert dict(status(profile, tmp_path / "elsewhere", data))[job] == "committed"

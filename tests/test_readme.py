@@ -28,11 +28,18 @@ def test_readme_shows_the_two_commands():
 
 
 def test_readme_gymnasium_example_runs():
-    (block,) = [b for b in python_blocks() if 'gym.make("rtw/' in b]
+    (block,) = [b for b in python_blocks() if 'gym.make("rtw/' in b and "PPO.load" not in b]
     scope: dict = {}
     exec(compile(block, "README.md", "exec"), scope)
     assert scope["env"].unwrapped.cfg.n_beams == 36 and scope["offroad"].unwrapped.cfg.difficulty == 0.7
     assert {"reward_goal", "reward_progress"} <= set(scope["info"])
+
+
+def test_readme_shipped_student_example_runs():
+    (block,) = [b for b in python_blocks() if "PPO.load" in b]
+    scope: dict = {}
+    exec(compile(block, "README.md", "exec"), scope)
+    assert scope["nav"].action_space.contains(scope["action"])
 
 
 def test_readme_first_run_works_and_leaves_the_folder_it_names(tmp_path):

@@ -79,7 +79,9 @@ def profiles_in(data_dir: str | Path) -> list[str]:
     root = Path(data_dir)
     if not root.is_dir():
         return []
-    found = [p.name for p in root.iterdir() if p.is_dir() and any(p.glob("*/*/seed*/*.json"))]
+    found = [  # "_inflight": runs parked between machines (rtw.parking), not results
+        p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_") and any(p.glob("*/*/seed*/*.json"))
+    ]
     return [p for p in PREFERRED_PROFILES if p in found] + sorted(set(found) - set(PREFERRED_PROFILES))
 
 
