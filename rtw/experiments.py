@@ -32,7 +32,7 @@ PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
 PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
-SWEEP_KEYS = ("tasks", "methods", "seeds", "mppi", "heuristic", "proxy", "description")
+SWEEP_KEYS = ("tasks", "methods", "seeds", "extra_seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
 CONTROLLER_METHODS = ("mppi", "mppi_local", "heuristic")
@@ -84,8 +84,32 @@ class Profile:
             raise ValueError(f"profile {name!r}: unknown methods {bad}; known methods are {METHODS}")
         if not self.seeds:
             raise ValueError(f"profile {name!r}: [sweep] seeds is empty")
+        self.extra_seeds: dict[tuple[str, str], list[int]] = self._extra_seeds(sweep.get("extra_seeds", {}))
         for task in self.tasks:
             self.run_config(task, self.methods[0] if self.methods else "er", self.seeds[0])
+
+    def _extra_seeds(self, table: Any) -> dict[tuple[str, str], list[int]]:
+        """``[sweep.extra_seeds]``: ``task = {method = [seeds]}``, more seeds for some runs only.
+
+        Entries for a task or method the sweep does not run, and seeds it runs anyway, are left out (a
+        profile that extends this one inherits the table); unknown names are an error."""
+        from rtw.envs import TASKS
+
+        where = f"profile {self.name!r}: [sweep.extra_seeds]"
+        if not isinstance(table, dict):
+            raise ValueError(f"{where} must be a table of task = {{method = [seeds]}}, got {table!r}")
+        out = {}
+        for task, methods in table.items():
+            if task not in TASKS or not isinstance(methods, dict):
+                raise ValueError(f"{where}: {task!r} must be a task {tuple(TASKS)} mapped to a table of methods")
+            for method, seeds in methods.items():
+                if method not in METHODS:
+                    raise ValueError(f"{where}: unknown method {task}.{method}; known methods are {METHODS}")
+                if not isinstance(seeds, list) or not all(isinstance(x, int) and x >= 0 for x in seeds):
+                    raise ValueError(f"{where}: {task}.{method} must be a list of seeds >= 0, got {seeds!r}")
+                if task in self.tasks and method in self.methods:
+                    out[(task, method)] = [int(x) for x in seeds if x not in self.seeds]
+        return out
 
     def run_config(self, task: str, method: str, seed: int) -> RunConfig:
         """The resolved :class:`RunConfig` of one run; bad keys or values raise ``ValueError``."""
@@ -117,6 +141,7 @@ class Profile:
         # the paper's comparison with the most seeds
         groups = ([m for m in self.methods if m in PAPER_METHODS], [m for m in self.methods if m not in PAPER_METHODS])
         out = [Job(t, m, s) for group in groups for s in self.seeds for t in self.tasks for m in group]
+        out += [Job(t, m, s) for (t, m), seeds in self.extra_seeds.items() for s in seeds]
         if self.mppi:
             out += [Job(t, "mppi", 0) for t in self.tasks if t != "tiny"]
             out += [Job("nav", "mppi_local", 0)] if "nav" in self.tasks else []

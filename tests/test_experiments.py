@@ -304,3 +304,35 @@ def test_parked_runs_resume_on_another_machine(tmp_path):
     _, removed = park(tmp_path / "machine2", "parktest", data)
     assert len(removed) == 1 and not (data / "_inflight" / "parktest").exists()
     assert dict(status(profile, tmp_path / "elsewhere", data))[job] == "committed"
+
+
+def test_extra_seeds_add_runs_for_some_methods_only(tmp_path):
+    profile = tmp_path / "more.toml"
+    profile.write_text(
+        'extends = "smoke"\n[sweep]\ntasks = ["tiny"]\nmethods = ["er", "rtw"]\nseeds = [0, 1]\n'
+        "mppi = false\nproxy = false\n[sweep.extra_seeds]\ntiny = { rtw = [2, 3] }\n"
+    )
+    assert load_profile(profile).jobs() == [
+        Job("tiny", "er", 0), Job("tiny", "rtw", 0), Job("tiny", "er", 1), Job("tiny", "rtw", 1),
+        Job("tiny", "rtw", 2), Job("tiny", "rtw", 3),
+    ]  # fmt: skip
+    narrower = tmp_path / "narrower.toml"  # inherits the table but does not run rtw: no extra runs
+    narrower.write_text('extends = "more.toml"\n[sweep]\nmethods = ["er"]\n')
+    assert [j.seed for j in load_profile(narrower).jobs()] == [0, 1]
+    narrower.write_text('extends = "more.toml"\n[sweep]\nseeds = [0, 1, 2]\n')  # seed 2 is a sweep seed now
+    assert [j.seed for j in load_profile(narrower).jobs() if j.method == "rtw"] == [0, 1, 2, 3]
+    for table, message in (
+        ("tiny = { xyz = [2] }", "unknown method tiny.xyz"),
+        ("moon = { rtw = [2] }", "'moon' must be a task"),
+        ("tiny = { rtw = [-1] }", "list of seeds >= 0"),
+    ):
+        profile.write_text(profile.read_text().rsplit("[sweep.extra_seeds]", 1)[0] + f"[sweep.extra_seeds]\n{table}\n")
+        with pytest.raises(ValueError, match=message):
+            load_profile(profile)
+
+
+def test_quick_runs_ten_offroad_seeds_of_er_and_rtw_only():
+    jobs = load_profile("quick").jobs()
+    seeds = {(j.task, j.method): sorted(k.seed for k in jobs if (k.task, k.method) == (j.task, j.method)) for j in jobs}
+    assert seeds[("offroad", "er")] == seeds[("offroad", "rtw")] == list(range(10))
+    assert seeds[("offroad", "rr")] == seeds[("nav", "er")] == list(range(5))
