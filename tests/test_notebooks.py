@@ -24,6 +24,7 @@ EXPECTED = [
     "08_weight_evolution",
     "09_physical_proxy",
     "10_trained_students",
+    "11_open_questions",
 ]
 
 
