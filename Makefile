@@ -72,7 +72,7 @@ status: $(STAMP)  ## what is done, running, partial, parked, committed or missin
 collect: $(STAMP)  ## copy the small result files of PROFILE from OUT into data/
 	$(BIN)/rtw collect --profile $(PROFILE) --out $(OUT) --data data
 
-park: $(STAMP)  ## copy PROFILE's unfinished runs to data/_inflight to commit (a sweep elsewhere resumes them)
+park: $(STAMP)  ## copy PROFILE's unfinished runs to data/_inflight; commit that folder and a sweep elsewhere resumes them
 	$(BIN)/rtw park --profile $(PROFILE) --out $(OUT) --data data
 
 reproduce: sweep collect figures  ## retrain the sweep of PROFILE, collect it into data/, regenerate figures

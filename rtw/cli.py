@@ -118,6 +118,11 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     s.add_argument(
+        "--data",
+        default="data",
+        help="runs parked in <data>/_inflight by another machine (rtw park) are resumed first",
+    )
+    s.add_argument(
         "--progress-every",
         type=float,
         default=60.0,
@@ -246,6 +251,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                 only=jobs,
                 echo=echo,
                 progress_every_s=args.progress_every,
+                data=args.data,
             )
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
@@ -253,15 +259,28 @@ def _dispatch(args: argparse.Namespace) -> int:
         counts: dict[str, int] = {}
         for job, state in rows:
             counts[state] = counts.get(state, 0) + 1
-            print(f"{state:8s} {job.task}/{job.method}/seed{job.seed}")
+            print(f"{state:12s} {job.task}/{job.method}/seed{job.seed}")
         print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
+        legend = {
+            "committed": f"committed: its result is in {args.data}/ (a sweep into {args.out}/ trains it again)",
+            "parked": "parked: the next rtw sweep resumes it from its checkpoint",
+            "parked-stale": "parked-stale: parked under another config; a sweep will not resume it",
+        }
+        for state, text in legend.items():
+            if state in counts:
+                print(text)
         return 0
     if args.command == "park":
         from rtw.parking import park
 
-        name = experiments.load_profile(args.profile).name
-        parked, removed = park(args.out, name, args.data)
-        print(f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{name}; removed {len(removed)} collected")
+        profile = experiments.load_profile(args.profile)
+        parked, removed, skipped = park(args.out, profile.name, args.data, profile.saved_config)
+        print(
+            f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.name} (commit that folder); "
+            f"removed {len(removed)} since collected"
+        )
+        for folder in skipped:
+            print(f"not parked: {folder} was trained with another config than profile {profile.name!r}'s")
         return 0
     if args.command == "evaluate":
         from rtw.evaluate import evaluate_run, evaluate_trained

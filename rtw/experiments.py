@@ -91,8 +91,9 @@ class Profile:
     def _extra_seeds(self, table: Any) -> dict[tuple[str, str], list[int]]:
         """``[sweep.extra_seeds]``: ``task = {method = [seeds]}``, more seeds for some runs only.
 
-        Entries for a task or method the sweep does not run, and seeds it runs anyway, are left out (a
-        profile that extends this one inherits the table); unknown names are an error."""
+        Entries for a task or method the sweep does not run, and seeds it runs anyway, are left out; a
+        profile that extends another and sets its own ``seeds`` does not inherit the table (see
+        :func:`load_profile`); unknown names are an error."""
         from rtw.envs import TASKS
 
         where = f"profile {self.name!r}: [sweep.extra_seeds]"
@@ -105,10 +106,10 @@ class Profile:
             for method, seeds in methods.items():
                 if method not in METHODS:
                     raise ValueError(f"{where}: unknown method {task}.{method}; known methods are {METHODS}")
-                if not isinstance(seeds, list) or not all(isinstance(x, int) and x >= 0 for x in seeds):
+                if not isinstance(seeds, list) or not all(type(x) is int and x >= 0 for x in seeds):
                     raise ValueError(f"{where}: {task}.{method} must be a list of seeds >= 0, got {seeds!r}")
                 if task in self.tasks and method in self.methods:
-                    out[(task, method)] = [int(x) for x in seeds if x not in self.seeds]
+                    out[(task, method)] = [x for x in dict.fromkeys(seeds) if x not in self.seeds]
         return out
 
     def run_config(self, task: str, method: str, seed: int) -> RunConfig:
@@ -125,6 +126,10 @@ class Profile:
             return RunConfig(task=task, method=method, seed=seed, **section)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"profile {self.name!r}, [{task}]: {exc}") from exc
+
+    def saved_config(self, task: str, method: str, seed: int) -> dict[str, Any]:
+        """:meth:`run_config` as its run folder's ``config.json`` holds it."""
+        return config_as_saved(self.run_config(task, method, seed))
 
     def proxy_config(self, seed: int = 0):
         """The Table III proxy's :class:`rtw.proxy.ProxyConfig` from the profile's ``[proxy]`` table."""
@@ -185,14 +190,19 @@ def _read_profile(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
         return data
     if not isinstance(base, str):
         raise ValueError(f"profile {path}: 'extends' must be a profile name or a .toml path, got {base!r}")
-    return _merge(_read_profile(_profile_path(base, path.parent), (*seen, path.resolve())), data)
+    merged = _merge(_read_profile(_profile_path(base, path.parent), (*seen, path.resolve())), data)
+    own = data.get("sweep", {})
+    if "seeds" in own and "extra_seeds" not in own:  # extra seeds belong to the seeds they extend
+        merged["sweep"].pop("extra_seeds", None)
+    return merged
 
 
 def load_profile(name_or_path: str | Path) -> Profile:
     """Load a built-in profile by name (``smoke``, ``quick``, ``paper``) or a TOML file by path.
 
     A file may start with ``extends = "quick"`` (a built-in name, or a path relative to the file): it
-    is then that profile with the file's tables laid on top, key by key. The ablations in
+    is then that profile with the file's tables laid on top, key by key (except that a file which sets
+    ``[sweep] seeds`` drops the base's ``[sweep.extra_seeds]`` unless it sets its own). The ablations in
     ``rtw/profiles/ablations/`` are written this way.
     """
     path = _profile_path(name_or_path)
@@ -241,7 +251,7 @@ def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
     if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
         return None
     saved = _flat(json.loads(path.read_text()))
-    new = _flat(config_as_saved(profile.run_config(job.task, job.method, job.seed)))
+    new = _flat(profile.saved_config(job.task, job.method, job.seed))
     differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
     return ", ".join(f"{k} {saved.get(k)!r} -> {new.get(k)!r}" for k in differing) or None
 
@@ -470,9 +480,11 @@ def sweep(
     profile = load_profile(profile_name)
     out = Path(out)
     if data is not None:
-        picked = unpark(out, profile.name, data)
+        picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: _lock_is_held(f / "lock"))
         if picked:
             echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
+        for folder in stale:
+            echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
     jobs = list(only) if only is not None else profile.jobs()
     for job in jobs:
         validate_job(job)
@@ -553,17 +565,18 @@ def _echo_result(r: dict[str, Any], echo: Any) -> dict[str, Any]:
 
 def status(profile_name: str, out: str | Path = "runs", data: str | Path | None = "data") -> list[tuple[Job, str]]:
     """The state of every job of a profile (see :func:`job_state`); with ``data``, a job that ``out`` does
-    not have is ``committed`` if its result is in ``<data>/<profile>/`` and ``parked`` if it waits in
-    ``<data>/_inflight`` (:mod:`rtw.parking`)."""
+    not have is ``parked`` if it waits in ``<data>/_inflight`` uncollected (:mod:`rtw.parking`;
+    ``parked-stale``: with another config, so a sweep will not resume it), else ``committed`` if its
+    result is in ``<data>/<profile>/`` (a sweep into ``out`` trains it again)."""
     profile = load_profile(profile_name)
-    waiting = parked(profile.name, data) if data is not None else set()
+    waiting = parked(profile.name, data, profile.saved_config) if data is not None else {}
     rows = []
     for j in profile.jobs():
         state = job_state(j, Path(out), profile.name)
-        if state in ("missing", "partial") and data is not None:
-            if (j.folder(Path(data), profile.name) / "eval.json").exists():
+        if state == "missing" and data is not None:
+            if (j.task, j.method, j.seed) in waiting:
+                state = "parked" if waiting[(j.task, j.method, j.seed)] else "parked-stale"
+            elif (j.folder(Path(data), profile.name) / "eval.json").exists():
                 state = "committed"
-            elif state == "missing" and (j.task, j.method, j.seed) in waiting:
-                state = "parked"
         rows.append((j, state))
     return rows

@@ -1,4 +1,6 @@
 import json
+import re
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -159,7 +161,7 @@ def test_cli_train_and_status(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["task"] == "tiny" and 0 <= summary["success_rate"] <= 1
     assert main(["status", "--profile", "smoke", "--out", str(tmp_path)]) == 0
-    assert "done     tiny/er/seed0" in capsys.readouterr().out
+    assert re.search(r"^done +tiny/er/seed0$", capsys.readouterr().out, flags=re.M)
     with pytest.raises(SystemExit) as exit_info:  # argparse refuses it (tests/test_cli.py has the rest)
         main(["train", "--task", "tiny", "--method", "nope", "--profile", "smoke", "--out", str(tmp_path)])
     assert exit_info.value.code == 2 and "invalid choice: 'nope'" in capsys.readouterr().err
@@ -289,7 +291,7 @@ def test_parked_runs_resume_on_another_machine(tmp_path):
     first = tmp_path / "machine1"
     Run(cfg, job.folder(first, "parktest")).train(stop_after_iterations=5)  # killed after iteration 5
     data = tmp_path / "data"
-    (parked_runs, _) = park(first, "parktest", data)
+    (parked_runs, _, _) = park(first, "parktest", data, load_profile(profile).saved_config)
     assert len(parked_runs) == 1 and (parked_runs[0] / "checkpoint.pt").exists()
     assert dict(status(profile, tmp_path / "machine2", data))[job] == "parked"
     lines = []
@@ -301,7 +303,7 @@ def test_parked_runs_resume_on_another_machine(tmp_path):
     pd.testing.assert_frame_equal(a, b)
     assert full and "error" not in full[0]
     collect(tmp_path / "machine2", "parktest", data)
-    _, removed = park(tmp_path / "machine2", "parktest", data)
+    _, removed, _ = park(tmp_path / "machine2", "parktest", data)
     assert len(removed) == 1 and not (data / "_inflight" / "parktest").exists()
     assert dict(status(profile, tmp_path / "elsewhere", data))[job] == "committed"
 
@@ -319,12 +321,16 @@ def test_extra_seeds_add_runs_for_some_methods_only(tmp_path):
     narrower = tmp_path / "narrower.toml"  # inherits the table but does not run rtw: no extra runs
     narrower.write_text('extends = "more.toml"\n[sweep]\nmethods = ["er"]\n')
     assert [j.seed for j in load_profile(narrower).jobs()] == [0, 1]
-    narrower.write_text('extends = "more.toml"\n[sweep]\nseeds = [0, 1, 2]\n')  # seed 2 is a sweep seed now
-    assert [j.seed for j in load_profile(narrower).jobs() if j.method == "rtw"] == [0, 1, 2, 3]
+    narrower.write_text('extends = "more.toml"\n[sweep]\nseeds = [0, 1, 2]\n')  # own seeds: no inherited extras
+    assert [j.seed for j in load_profile(narrower).jobs() if j.method == "rtw"] == [0, 1, 2]
+    own = "extra_seeds = { tiny = { rtw = [2, 3, 3] } }"
+    narrower.write_text(f'extends = "more.toml"\n[sweep]\nseeds = [0, 1, 2]\n{own}\n')
+    assert [j.seed for j in load_profile(narrower).jobs() if j.method == "rtw"] == [0, 1, 2, 3]  # no repeats
     for table, message in (
         ("tiny = { xyz = [2] }", "unknown method tiny.xyz"),
         ("moon = { rtw = [2] }", "'moon' must be a task"),
         ("tiny = { rtw = [-1] }", "list of seeds >= 0"),
+        ("tiny = { rtw = [true] }", "list of seeds >= 0"),
     ):
         profile.write_text(profile.read_text().rsplit("[sweep.extra_seeds]", 1)[0] + f"[sweep.extra_seeds]\n{table}\n")
         with pytest.raises(ValueError, match=message):
@@ -336,3 +342,52 @@ def test_quick_runs_ten_offroad_seeds_of_er_and_rtw_only():
     seeds = {(j.task, j.method): sorted(k.seed for k in jobs if (k.task, k.method) == (j.task, j.method)) for j in jobs}
     assert seeds[("offroad", "er")] == seeds[("offroad", "rtw")] == list(range(10))
     assert seeds[("offroad", "rr")] == seeds[("nav", "er")] == list(range(5))
+
+
+def _fake_run(folder, rows: int, started: str = "t0", config: dict | None = None):
+    """A run folder as training leaves it, without training: ``rows`` progress rows."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "config.json").write_text(json.dumps(config or {"total_timesteps": 100}))
+    (folder / "progress.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(rows)))
+    (folder / "provenance.json").write_text(json.dumps({"started": started}))
+    (folder / "checkpoint.pt").write_bytes(b"rows %d" % rows)
+    return folder
+
+
+def test_parking_never_goes_back_and_never_resumes_another_config(tmp_path):
+    from rtw.parking import park, parked, unpark
+
+    run = Path("p") / "nav" / "rtw" / "seed0"
+    data, inflight = tmp_path / "data", tmp_path / "data" / "_inflight"
+    same = lambda task, method, seed: {"total_timesteps": 100}  # noqa: E731  (the profile's config now)
+    _fake_run(tmp_path / "b" / run, 30)
+    assert len(park(tmp_path / "b", "p", data, same)[0]) == 1  # machine B got further and parked
+    _fake_run(tmp_path / "a" / run, 10)
+    assert park(tmp_path / "a", "p", data, same)[0] == []  # A, behind, does not overwrite B's copy
+    assert (inflight / run / "checkpoint.pt").read_bytes() == b"rows 30"
+
+    busy = _fake_run(tmp_path / "c" / run, 5)
+    assert unpark(tmp_path / "c", "p", data, same, busy=lambda f: f == busy)[0] == []  # a sweep is training it
+    assert unpark(tmp_path / "c", "p", data, same)[0] == [busy] and (busy / "checkpoint.pt").read_bytes() == b"rows 30"
+
+    other = lambda task, method, seed: {"total_timesteps": 200}  # noqa: E731  (the profile changed since)
+    assert unpark(tmp_path / "d", "p", data, other) == ([], [inflight / run])
+    assert parked("p", data, other) == {("nav", "rtw", 0): False}
+    _fake_run(tmp_path / "e" / run, 40)
+    assert park(tmp_path / "e", "p", data, other)[2] == [tmp_path / "e" / run]  # not parked either
+
+
+def test_a_parked_retrain_of_a_committed_run_is_still_resumed(tmp_path):
+    from rtw.parking import park, parked, unpark
+
+    run = Path("p") / "nav" / "er" / "seed0"
+    data = tmp_path / "data"
+    (_fake_run(data / run, 50, started="old") / "eval.json").write_text("{}")  # committed long ago
+    (data / run / "checkpoint.pt").unlink()
+    _fake_run(tmp_path / "a" / run, 10, started="new")  # retrained since, unfinished
+    park(tmp_path / "a", "p", data)
+    assert parked("p", data) == {("nav", "er", 0): True}
+    assert unpark(tmp_path / "b", "p", data)[0] == [tmp_path / "b" / run]
+    (data / run / "provenance.json").write_text(json.dumps({"started": "new"}))  # the retrain, collected
+    assert parked("p", data) == {} and unpark(tmp_path / "c", "p", data)[0] == []
+    assert park(tmp_path / "a", "p", data)[:2] == ([], [data / "_inflight" / run])  # dropped, not parked again
