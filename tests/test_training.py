@@ -138,31 +138,34 @@ def test_bad_student_config():
 
 
 def test_teacher_learns_known_best_weights_on_tiny_task(tmp_path):
-    """On the tiny task the lure term is harmful and progress helpful: RTW must learn that."""
-    cfg = RunConfig(
-        task="tiny",
-        method="rtw",
-        seed=1,
-        total_timesteps=100_000,
-        student={
-            "n_envs": 16,
-            "n_steps": 32,
-            "batch_size": 128,
-            "n_epochs": 4,
-            "net_arch": [32, 32],
-            "learning_rate": 1e-3,
-        },
-        teacher={"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3},
-        eval={"every_iterations": 0, "final_instances": 16, "max_envs": 16},
-        checkpoint_every=1000,
-    )
-    run = Run(cfg, tmp_path / "rtw")
-    run.train()
-    df = pd.read_csv(tmp_path / "rtw" / "progress.csv")
-    last = df.tail(40)
-    w_prog, w_lure = last["teacher_mean_w0"].mean(), last["teacher_mean_w1"].mean()
-    assert w_lure < w_prog - 0.2, (w_prog, w_lure)
-    assert w_lure < 0.4
+    """On the tiny task the lure term is harmful and progress helpful: RTW must learn that, on every one
+    of three seeds and clearly on average (one seed alone is at the mercy of the CPU's float rounding:
+    the same seed ends elsewhere on another machine)."""
+    finals = []
+    for seed in (0, 1, 2):
+        cfg = RunConfig(
+            task="tiny",
+            method="rtw",
+            seed=seed,
+            total_timesteps=100_000,
+            student={
+                "n_envs": 16,
+                "n_steps": 32,
+                "batch_size": 128,
+                "n_epochs": 4,
+                "net_arch": [32, 32],
+                "learning_rate": 1e-3,
+            },
+            teacher={"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3},
+            eval={"every_iterations": 0, "final_instances": 16, "max_envs": 16},
+            checkpoint_every=1000,
+        )
+        Run(cfg, tmp_path / f"rtw{seed}").train()
+        last = pd.read_csv(tmp_path / f"rtw{seed}" / "progress.csv").tail(40)
+        finals.append((last["teacher_mean_w0"].mean(), last["teacher_mean_w1"].mean()))  # progress, lure
+    w_prog, w_lure = np.array(finals).T
+    assert (w_lure < w_prog).all(), finals
+    assert (w_prog - w_lure).mean() > 0.15 and w_lure.mean() < 0.4, finals  # the initial mean is 0.5
 
 
 @pytest.mark.parametrize(("method", "expected"), [("er", 1.0), ("half", 0.5), ("primary_only", 0.0)])

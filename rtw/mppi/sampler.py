@@ -254,7 +254,9 @@ class MPPIController:
 
     def act(self, obs: np.ndarray, views: Sequence[Any] | None) -> np.ndarray:
         if views is None:
-            raise ValueError(f"{type(self).__name__} needs the envs' {self.view} views")
+            raise ValueError(
+                f"{type(self).__name__} needs the envs' {self.view.removesuffix('_view')} views ({self.view})"
+            )
         views = list(views)
         if len(self._planners) != len(views):
             self.reset(len(views))
