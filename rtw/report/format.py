@@ -22,6 +22,12 @@ def fmt_pm(mean: float, std: float, n: int | None = None, digits: int = 2) -> st
     return f"{txt} (n={n})" if n is not None and n < 2 else txt
 
 
+def pct_ci(table: pd.DataFrame, mean: str = "success_mean", low: str = "ci_low", high: str = "ci_high") -> list[str]:
+    """Per row, fractions ``mean [low, high]`` as percent with one decimal (en dashes where missing)."""
+    pct = lambda v: fmt(100 * v, 1)  # noqa: E731
+    return [f"{pct(m)} [{pct(lo)}, {pct(hi)}]" for m, lo, hi in zip(table[mean], table[low], table[high], strict=True)]
+
+
 def markdown_table(df: pd.DataFrame) -> str:
     """A GitHub-flavoured Markdown table of ``df`` (all cells as strings)."""
     cols = [str(c) for c in df.columns]

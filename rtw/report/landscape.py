@@ -20,7 +20,7 @@ import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
 from rtw import results
-from rtw.report.format import fmt
+from rtw.report.format import fmt, pct_ci
 from rtw.results import mean_ci
 
 LANDSCAPE_DIR = Path(__file__).resolve().parent.parent / "profiles" / "landscape"
@@ -120,16 +120,12 @@ def rtw_final_weights(data_dir: str | Path, base: str = "quick") -> pd.DataFrame
 
 
 def landscape_display(table: pd.DataFrame) -> pd.DataFrame:
-    pct = lambda v: fmt(100 * v, 1)  # noqa: E731
     return pd.DataFrame(
         {
             "Weights (collision, progress, safety)": table["weights"],
             "Runs": table["source"],
             "Seeds": table["n_seeds"],
-            "Success % [95 % CI]": [
-                f"{pct(m)} [{pct(lo)}, {pct(hi)}]"
-                for m, lo, hi in zip(table["success_mean"], table["ci_low"], table["ci_high"], strict=True)
-            ],
+            "Success % [95 % CI]": pct_ci(table),
             "Time (s)": table["time_s_mean"].map(lambda v: fmt(v, 2)),
             "Dist. to goal (m)": table["dist_to_goal_m_mean"].map(lambda v: fmt(v, 2)),
             "Avg. speed (m/s)": table["avg_speed_mps_mean"].map(lambda v: fmt(v, 2)),

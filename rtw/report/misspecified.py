@@ -14,7 +14,7 @@ import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
 from rtw import results
-from rtw.report.format import fmt
+from rtw.report.format import pct_ci
 from rtw.results import diff_ci, mean_ci
 
 PROFILE = "nav_misspecified"
@@ -66,16 +66,12 @@ def misspecified_table(data_dir: str | Path, base: str = "quick") -> pd.DataFram
 
 
 def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
-    pct = lambda v: fmt(100 * v, 1)  # noqa: E731
     return pd.DataFrame(
         {
             "Expert": table["expert"],
             "Method": table["method"].str.upper(),
             "Seeds": table["n_seeds"],
-            "Success % [95 % CI]": [
-                f"{pct(m)} [{pct(lo)}, {pct(hi)}]"
-                for m, lo, hi in zip(table["success_mean"], table["ci_low"], table["ci_high"], strict=True)
-            ],
+            "Success % [95 % CI]": pct_ci(table),
             "RTW − ER (points) [95 % CI]": [
                 "" if not np.isfinite(d) else f"{100 * d:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}]"
                 for d, lo, hi in zip(table["rtw_minus_er"], table["diff_ci_low"], table["diff_ci_high"], strict=True)

@@ -19,7 +19,7 @@ import pandas as pd
 
 from rtw import envs, results
 from rtw.episodes import summarize
-from rtw.report.format import fmt, fmt_pm
+from rtw.report.format import fmt, fmt_pm, pct_ci
 from rtw.report.paper import (
     METHOD_LABELS,
     METHOD_ORDER,
@@ -336,10 +336,7 @@ def ablation_display(ab: pd.DataFrame) -> pd.DataFrame:
             "Change from the base profile": ab["change"],
             "Task": ab["task"],
             "Seeds": ab["seeds"],
-            "Success % (mean [95 % CI])": [
-                f"{pct(m)} [{pct(lo)}, {pct(hi)}]"
-                for m, lo, hi in zip(ab["success_mean"], ab["ci_low"], ab["ci_high"], strict=True)
-            ],
+            "Success % (mean [95 % CI])": pct_ci(ab),
             "Minus base RTW, points [95 % CI]": [
                 "" if not np.isfinite(d) else f"{pct(d)} [{pct(lo)}, {pct(hi)}]"
                 for d, lo, hi in zip(ab["diff_vs_rtw"], ab["diff_ci_low"], ab["diff_ci_high"], strict=True)

@@ -427,20 +427,26 @@ class NavigationVecEnv(VecEnv):
         """The map env ``i`` is playing."""
         return self._maps[i]
 
+    def _robot_fields(self, i: int) -> dict[str, Any]:
+        """The fields both views share: env ``i``'s pose and goal, and the robot's size and limits."""
+        cfg = self.cfg
+        return {
+            "pose": tuple(float(v) for v in self.pose[i]),
+            "goal": tuple(float(v) for v in self.goal[i]),
+            "goal_radius": cfg.goal_radius_m,
+            "robot_radius": cfg.robot_radius,
+            "v_max": cfg.v_max,
+            "omega_max": cfg.omega_max,
+            "dt": cfg.control_dt,
+        }
+
     def sensor_view(self, i: int) -> NavSensorView:
         """Env ``i``'s current lidar scan, pose, goal and limits, without the map (:class:`NavSensorView`)."""
-        cfg = self.cfg
         return NavSensorView(
             ranges=self.ranges[i].copy(),
             beam_angles=self.beam_angles.copy(),
-            range_max=cfg.range_max_m,
-            pose=tuple(float(v) for v in self.pose[i]),
-            goal=tuple(float(v) for v in self.goal[i]),
-            goal_radius=cfg.goal_radius_m,
-            robot_radius=cfg.robot_radius,
-            v_max=cfg.v_max,
-            omega_max=cfg.omega_max,
-            dt=cfg.control_dt,
+            range_max=self.cfg.range_max_m,
+            **self._robot_fields(i),
         )
 
     def planner_view(self, i: int) -> NavPlannerView:
@@ -451,13 +457,7 @@ class NavigationVecEnv(VecEnv):
             distance_field=m.distance_field(),
             df_resolution=m.df_resolution,
             df_origin=m.df_origin,
-            pose=tuple(float(v) for v in self.pose[i]),
-            goal=tuple(float(v) for v in self.goal[i]),
-            goal_radius=cfg.goal_radius_m,
-            robot_radius=cfg.robot_radius,
-            v_max=cfg.v_max,
-            omega_max=cfg.omega_max,
-            dt=cfg.control_dt,
+            **self._robot_fields(i),
             occupancy=m.occupancy,
             cell_size=m.cell_size,
             origin=m.origin,
