@@ -63,6 +63,15 @@ def _parser() -> argparse.ArgumentParser:
     def profile_option(parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--profile", default=DEFAULT_PROFILE, help=PROFILE_HELP)
 
+    def profiles_option(parser: argparse.ArgumentParser) -> None:
+        parser.add_argument(
+            "--profile",
+            nargs="+",
+            default=[DEFAULT_PROFILE],
+            metavar="PROFILE",
+            help=PROFILE_HELP + "; several, or a folder of .toml profiles (e.g. rtw/profiles/landscape), for each",
+        )
+
     def out_option(parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--out", default="runs", help="parent folder of run folders (<out>/<profile>/<task>/...)")
 
@@ -91,7 +100,7 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     s = command("sweep", "every task x method x seed of a profile, skipping finished runs, resuming partial ones")
-    profile_option(s)
+    profiles_option(s)
     out_option(s)
     s.add_argument(
         "--workers", type=_int_at_least(1), default=2, help="parallel runs (one per core; a local Ray cluster's CPUs)"
@@ -160,7 +169,7 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     st = command("status", "what is done, running, partial, parked, committed or missing in the sweep of a profile")
-    profile_option(st)
+    profiles_option(st)
     out_option(st)
     st.add_argument("--data", default="data", help="committed results and parked runs (<data>/_inflight) to count too")
 
@@ -169,12 +178,12 @@ def _parser() -> argparse.ArgumentParser:
         "copy a profile's unfinished runs (checkpoints included) to <data>/_inflight to commit, so that a sweep on "
         "another machine resumes them; drops parked runs since collected",
     )
-    profile_option(pk)
+    profiles_option(pk)
     out_option(pk)
     pk.add_argument("--data", default="data", help="folder of committed results (written: <data>/_inflight/...)")
 
     c = command("collect", "copy the small result files of a profile's run folders into data/")
-    profile_option(c)
+    profiles_option(c)
     out_option(c)
     c.add_argument("--data", default="data", help="folder of committed results (written: <data>/<profile>/...)")
 
@@ -219,14 +228,18 @@ def _dispatch(args: argparse.Namespace) -> int:
         _print_json(summary)
         return 0
     if args.command == "sweep":
-        profile = experiments.load_profile(args.profile)
-        every = profile.jobs()
-        jobs = [
-            j
-            for j in every
-            if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
-        ]
-        if not jobs:
+        profiles = {n: experiments.load_profile(n) for n in experiments.profile_names(args.profile)}
+        picked = {
+            n: [
+                j
+                for j in profile.jobs()
+                if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
+            ]
+            for n, profile in profiles.items()
+        }
+        if not any(picked.values()):
+            profile = list(profiles.values())[-1]
+            every = profile.jobs()
             raise ValueError(
                 f"no run of profile {profile.name!r} matches --tasks {' '.join(args.tasks or ['(any)'])} "
                 f"--methods {' '.join(args.methods or ['(any)'])}; its tasks are "
@@ -235,8 +248,11 @@ def _dispatch(args: argparse.Namespace) -> int:
             )
         from tqdm.auto import tqdm
 
-        todo = [j for j in jobs if experiments.job_state(j, Path(args.out), profile.name) != "done"]
-        with tqdm(total=len(todo), desc=f"sweep {profile.name}", unit="run") as bar:
+        out = Path(args.out)
+        todo = sum(experiments.job_state(j, out, profiles[n].name) != "done" for n, js in picked.items() for j in js)
+        names = list(profiles)
+        desc = f"sweep {profiles[names[0]].name}" if len(names) == 1 else f"sweep of {len(names)} profiles"
+        with tqdm(total=todo, desc=desc, unit="run") as bar:
 
             def echo(line: str) -> None:
                 bar.write(line)
@@ -244,22 +260,24 @@ def _dispatch(args: argparse.Namespace) -> int:
                     bar.update(1)
 
             results = experiments.sweep(
-                args.profile,
+                names,
                 args.out,
                 args.workers,
                 args.backend,
-                only=jobs,
+                only=list(dict.fromkeys(j for jobs in picked.values() for j in jobs)),
                 echo=echo,
                 progress_every_s=args.progress_every,
                 data=args.data,
             )
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
-        rows = experiments.status(args.profile, args.out, args.data)
+        names = experiments.profile_names(args.profile)
         counts: dict[str, int] = {}
-        for job, state in rows:
-            counts[state] = counts.get(state, 0) + 1
-            print(f"{state:12s} {job.task}/{job.method}/seed{job.seed}")
+        for name in names:
+            prefix = f"{experiments.load_profile(name).name}: " if len(names) > 1 else ""
+            for job, state in experiments.status(name, args.out, args.data):
+                counts[state] = counts.get(state, 0) + 1
+                print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}")
         print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
         legend = {
             "committed": f"committed: its result is in {args.data}/ (a sweep into {args.out}/ trains it again)",
@@ -273,14 +291,15 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "park":
         from rtw.parking import park
 
-        profile = experiments.load_profile(args.profile)
-        parked, removed, skipped = park(args.out, profile.name, args.data, profile.saved_config)
-        print(
-            f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.name} (commit that folder); "
-            f"removed {len(removed)} since collected"
-        )
-        for folder in skipped:
-            print(f"not parked: {folder} was trained with another config than profile {profile.name!r}'s")
+        for name in experiments.profile_names(args.profile):
+            profile = experiments.load_profile(name)
+            parked, removed, skipped = park(args.out, profile.name, args.data, profile.saved_config)
+            print(
+                f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.name} (commit that folder); "
+                f"removed {len(removed)} since collected"
+            )
+            for folder in skipped:
+                print(f"not parked: {folder} was trained with another config than profile {profile.name!r}'s")
         return 0
     if args.command == "evaluate":
         from rtw.evaluate import evaluate_run, evaluate_trained
@@ -300,8 +319,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         from rtw.report import write_data_readme
         from rtw.results import collect
 
-        name = experiments.load_profile(args.profile).name  # a profile file's results folder is its stem
-        written = collect(args.out, name, args.data)
+        written = []
+        for name in experiments.profile_names(args.profile):
+            stem = experiments.load_profile(name).name  # a profile file's results folder is its stem
+            written += collect(args.out, stem, args.data)
         write_data_readme(args.data)
         print(f"collected {len(written)} files into {args.data}/")
         return 0

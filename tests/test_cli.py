@@ -149,3 +149,11 @@ def test_a_changed_config_is_refused_without_extend(tmp_path, capsys):
     assert json.loads((run_dir / "eval.json").read_text())["timesteps"] == 2048
     assert (run_dir / "eval_1024.json").read_text() == before
     assert run(train, capsys)[0] == 0  # the same config again: its result, nothing trained
+
+
+def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys):
+    code, out, _ = run(["status", "--profile", "landscape", "--out", str(tmp_path), "--data", str(tmp_path)], capsys)
+    lines = out.splitlines()
+    assert code == 0 and lines[-1] == "missing=30"
+    assert "missing      nav_landscape_c0_p0_s1: nav/er/seed0" in lines
+    assert len({line.split(":")[0] for line in lines[:-1]}) == 6

@@ -391,3 +391,30 @@ def test_a_parked_retrain_of_a_committed_run_is_still_resumed(tmp_path):
     (data / run / "provenance.json").write_text(json.dumps({"started": "new"}))  # the retrain, collected
     assert parked("p", data) == {} and unpark(tmp_path / "c", "p", data)[0] == []
     assert park(tmp_path / "a", "p", data)[:2] == ([], [data / "_inflight" / run])  # dropped, not parked again
+
+
+def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_path):
+    group = tmp_path / "group"
+    group.mkdir()
+    for name, seeds in (("variant_a", "[0]"), ("variant_b", "[0, 1]")):
+        (group / f"{name}.toml").write_text(
+            f'extends = "smoke"\n[sweep]\ntasks = ["tiny"]\nmethods = ["er"]\nseeds = {seeds}\n'
+        )
+    assert [Path(n).stem for n in experiments.profile_names(group)] == ["variant_a", "variant_b"]
+    out, lines = tmp_path / "runs", []
+    results = sweep(group, out, workers=2, echo=lines.append, data=None)
+    assert sorted((r["profile"], r["seed"]) for r in results) == [("variant_a", 0), ("variant_b", 0), ("variant_b", 1)]
+    assert all("error" not in r for r in results), results
+    assert job_state(Job("tiny", "er", 1), out, "variant_b") == "done"
+    assert not Job("tiny", "er", 1).folder(out, "variant_a").exists()
+    assert any(line.startswith("done variant_b/tiny/er/seed1:") for line in lines)
+    assert "done variant_a/tiny/er/seed0" in (out / "variant_a" / "sweep.log").read_text()
+    assert "variant_b" not in (out / "variant_a" / "sweep.log").read_text()
+    # one job filter across the group; a second pass has nothing to do
+    assert sweep(group, out, only=[Job("tiny", "er", 1)], echo=lines.append, data=None) == []
+    (group / "copy").mkdir()
+    (group / "copy" / "variant_a.toml").write_text('extends = "smoke"\n')
+    with pytest.raises(ValueError, match="share the name 'variant_a'"):
+        experiments.profile_names([group, group / "copy" / "variant_a.toml"])
+    with pytest.raises(ValueError, match="holds no .toml profile"):
+        experiments.profile_names(tmp_path / "runs" / "variant_a" / "tiny")

@@ -21,7 +21,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ),
     ("training", ("rtw.runfiles", "rtw.checkpoints", "rtw.student", "rtw.training", "rtw.policies")),
     ("evaluate/results", ("rtw.evaluate", "rtw.results", "rtw.proxy", "rtw.calibration")),
-    ("experiments", ("rtw.experiments", "rtw.sweep_progress", "rtw.parking")),
+    ("experiments", ("rtw.profile", "rtw.experiments", "rtw.sweep_progress", "rtw.parking")),
     ("report", ("rtw.report", "rtw.figures")),
     ("cli", ("rtw.notebooks", "rtw.cli", "rtw.__main__")),
 ]
