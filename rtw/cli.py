@@ -238,10 +238,10 @@ def _dispatch(args: argparse.Namespace) -> int:
             for n, profile in profiles.items()
         }
         if not any(picked.values()):
-            profile = list(profiles.values())[-1]
-            every = profile.jobs()
+            every = [j for profile in profiles.values() for j in profile.jobs()]
+            which = ", ".join(repr(p.name) for p in profiles.values())
             raise ValueError(
-                f"no run of profile {profile.name!r} matches --tasks {' '.join(args.tasks or ['(any)'])} "
+                f"no run of profile {which} matches --tasks {' '.join(args.tasks or ['(any)'])} "
                 f"--methods {' '.join(args.methods or ['(any)'])}; its tasks are "
                 f"{', '.join(dict.fromkeys(j.task for j in every))} and its methods "
                 f"{', '.join(dict.fromkeys(j.method for j in every))}"

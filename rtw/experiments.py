@@ -288,7 +288,8 @@ def sweep(
     """Run every unfinished job of a profile, or of several; finished jobs are skipped, partial ones resumed.
 
     Several profiles (a list, or a folder of them: :func:`profile_names`) share one pool of workers, so
-    that the cores stay busy across profiles; each result then carries its ``profile``.
+    that the cores stay busy across profiles; when there is more than one, each result carries its
+    ``profile`` and each line names it.
 
     Every ``progress_every_s`` (0: never) each run in flight is shown through ``echo`` (task, method,
     seed, steps, success; :mod:`rtw.sweep_progress`); those lines and every finished-run line are
@@ -308,23 +309,33 @@ def sweep(
     names = profile_names(profile_name)
     out = Path(out)
     chosen = None if only is None else list(only)
-    plans: list[tuple[str, Profile, list[Job]]] = []
-    for name in names:
+    selected: list[tuple[str, Profile, list[Job]]] = []
+    for name in names:  # every profile and job checked before any folder is touched
         profile = load_profile(name)
-        if data is not None:
-            picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: _lock_is_held(f / "lock"))
-            if picked:
-                echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
-            for folder in stale:
-                echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
         if chosen is None:
             jobs = profile.jobs()
         elif len(names) == 1:
             jobs = chosen
         else:
             jobs = [j for j in profile.jobs() if j in chosen]
+        selected.append((name, profile, jobs))
+    for job in chosen or []:
+        validate_job(job)
+    if chosen is not None and len(names) > 1:
+        listed = {j for _, _, jobs in selected for j in jobs}
+        if stray := [j for j in chosen if j not in listed]:
+            run = f"{stray[0].task}/{stray[0].method}/seed{stray[0].seed}"
+            raise ValueError(f"run {run} is in none of the profiles {', '.join(p.name for _, p, _ in selected)}")
+    plans: list[tuple[str, Profile, list[Job]]] = []
+    for name, profile, jobs in selected:
         for job in jobs:
             validate_job(job)
+        if data is not None:
+            picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: _lock_is_held(f / "lock"))
+            if picked:
+                echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
+            for folder in stale:
+                echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
         todo = [j for j in jobs if job_state(j, out, profile.name) != "done"]
         changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
         if changed:  # finished under another config: skipping them would pass old results off as the new config's
@@ -332,16 +343,21 @@ def sweep(
             more = f" (and {len(changed) - 1} more runs)" if len(changed) > 1 else ""
             raise _refuse_changed(job.folder(out, profile.name), change + more)
         plans.append((name, profile, todo))
+
+    def nothing_to_do(profile: Profile) -> None:
+        selected_jobs = next(jobs for _, p, jobs in selected if p is profile)
+        echo(f"sweep {profile.name}: " + ("nothing to do, every run is done" if selected_jobs else "no run selected"))
+
     results: list[dict[str, Any]] = []
     if not any(todo for _, _, todo in plans):
         for _, profile, _ in plans:
-            echo(f"sweep {profile.name}: nothing to do, every run is done")
+            nothing_to_do(profile)
         return results
     with ExitStack() as stack:
         loggers: dict[str, Any] = {}
         for name, profile, todo in plans:
             if not todo:
-                echo(f"sweep {profile.name}: nothing to do, every run is done")
+                nothing_to_do(profile)
                 continue
             where = f"{profile.name}/" if len(names) > 1 else ""
             in_flight = [(f"{where}{j.task}/{j.method}/seed{j.seed}", j.folder(out, profile.name)) for j in todo]

@@ -223,28 +223,36 @@ def validate_job(job: Job) -> None:
 
 def profile_names(names: str | Path | Iterable[str | Path]) -> list[str]:
     """The profiles that ``names`` stands for, in order, without repeats: each a built-in name, a
-    ``.toml`` path, or a folder of profiles (every ``*.toml`` in it, sorted; a folder under
-    ``rtw/profiles/`` may be named alone, e.g. ``landscape``).
+    ``.toml`` path, or a folder of profiles (every ``*.toml`` in it, sorted). A folder name that is not
+    a folder of ``.toml`` files here is looked up under ``rtw/profiles/`` (``landscape``,
+    ``ablations``). The same file named twice (by name, relative or absolute path) counts once.
 
-    :raises ValueError: a folder without profiles, or two profiles of one name (their runs would share
-        ``<out>/<name>/``).
+    :raises ValueError: nothing named, a folder without profiles, or two files of one name (their runs
+        would share ``<out>/<name>/``).
     """
     items = [names] if isinstance(names, str | Path) else list(names)
+    if not items:
+        raise ValueError("no profile named")
     found: list[str] = []
     for item in items:
-        folder = Path(item) if Path(item).is_dir() else PROFILE_DIR / str(item)
-        if str(item) not in PROFILES and Path(item).suffix != ".toml" and folder.is_dir():
-            tomls = sorted(folder.glob("*.toml"))
-            if not tomls:
-                raise ValueError(f"profile folder {folder} holds no .toml profile")
-            found += [str(t) for t in tomls]
-        else:
-            found.append(str(item))
-    unique = list(dict.fromkeys(found))
-    by_name: dict[str, str] = {}
-    for name in unique:
-        stem = _profile_path(name).stem
-        if stem in by_name:
-            raise ValueError(f"profiles {by_name[stem]} and {name} share the name {stem!r} (and so <out>/{stem}/)")
-        by_name[stem] = name
-    return unique
+        text, local, builtin = str(item), Path(item), PROFILE_DIR / str(item)
+        if text in PROFILES or local.suffix == ".toml" or not (local.is_dir() or builtin.is_dir()):
+            found.append(text)
+            continue
+        folder = local if local.is_dir() and any(local.glob("*.toml")) else builtin if builtin.is_dir() else local
+        tomls = sorted(folder.glob("*.toml"))
+        if not tomls:
+            raise ValueError(f"profile folder {folder} holds no .toml profile")
+        found += [str(t) for t in tomls]
+    unique: dict[Path, str] = {}
+    by_stem: dict[str, Path] = {}
+    for name in found:
+        path = _profile_path(name).resolve()
+        if path in unique:
+            continue
+        if path.stem in by_stem:
+            raise ValueError(
+                f"profiles {by_stem[path.stem]} and {path} share the name {path.stem!r} (and so <out>/{path.stem}/)"
+            )
+        unique[path], by_stem[path.stem] = name, path
+    return list(unique.values())

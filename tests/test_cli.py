@@ -4,6 +4,7 @@ strict JSON summaries, a changed config refused without --extend."""
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -151,9 +152,15 @@ def test_a_changed_config_is_refused_without_extend(tmp_path, capsys):
     assert run(train, capsys)[0] == 0  # the same config again: its result, nothing trained
 
 
-def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys):
-    code, out, _ = run(["status", "--profile", "landscape", "--out", str(tmp_path), "--data", str(tmp_path)], capsys)
+def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys, monkeypatch):
+    from rtw.experiments import profile_names
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "landscape").mkdir()  # a folder here without profiles does not hide rtw/profiles/landscape
+    names = profile_names("landscape")
+    assert len(names) >= 6 and all(Path(n).parent.name == "landscape" and Path(n).is_absolute() for n in names)
+    code, out, _ = run(["status", "--profile", "landscape", "--out", "runs", "--data", "data"], capsys)
     lines = out.splitlines()
-    assert code == 0 and lines[-1] == "missing=30"
+    assert code == 0 and lines[-1] == f"missing={5 * len(names)}"
     assert "missing      nav_landscape_c0_p0_s1: nav/er/seed0" in lines
-    assert len({line.split(":")[0] for line in lines[:-1]}) == 6
+    assert {line.split(": ")[0].split()[-1] for line in lines[:-1]} == {Path(n).stem for n in names}

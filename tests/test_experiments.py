@@ -410,8 +410,15 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
     assert any(line.startswith("done variant_b/tiny/er/seed1:") for line in lines)
     assert "done variant_a/tiny/er/seed0" in (out / "variant_a" / "sweep.log").read_text()
     assert "variant_b" not in (out / "variant_a" / "sweep.log").read_text()
-    # one job filter across the group; a second pass has nothing to do
+    # one job filter across the group; a second pass has nothing to do; a job no profile lists is refused
+    lines.clear()
     assert sweep(group, out, only=[Job("tiny", "er", 1)], echo=lines.append, data=None) == []
+    assert lines == ["sweep variant_a: no run selected", "sweep variant_b: nothing to do, every run is done"]
+    with pytest.raises(ValueError, match="run tiny/er/seed7 is in none of the profiles variant_a, variant_b"):
+        sweep(group, out, only=[Job("tiny", "er", 7)], echo=lines.append, data=None)
+    # the same file named twice counts once
+    same = [group / "variant_a.toml", str(group / "variant_a.toml").replace(str(tmp_path), str(tmp_path) + "/.")]
+    assert len(experiments.profile_names(same)) == 1
     (group / "copy").mkdir()
     (group / "copy" / "variant_a.toml").write_text('extends = "smoke"\n')
     with pytest.raises(ValueError, match="share the name 'variant_a'"):
