@@ -5,6 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 PROFILE ?= quick
 OUT ?= runs
+WORKERS ?= 2
+SWEEP_FLAGS ?=
 STAMP := $(VENV)/.installed
 # torch goes in first, pinned. TORCH_INDEX is the wheel index it comes from when reachable: PyTorch's
 # CPU builds by default (plain PyPI gives Linux a multi-GB CUDA build). Unreachable (offline, a local
@@ -63,8 +65,8 @@ notebooks-check: $(STAMP)  ## execute every notebook in smoke mode without writi
 lab: $(STAMP)  ## open JupyterLab on the notebooks (as root too; LAB_FLAGS=--no-browser ...)
 	$(BIN)/jupyter lab $(ALLOW_ROOT) $(LAB_FLAGS) notebooks/
 
-sweep: $(STAMP)  ## train the sweep of PROFILE (default quick) into OUT (default runs/), resuming
-	$(BIN)/rtw sweep --profile $(PROFILE) --out $(OUT)
+sweep: $(STAMP)  ## train the sweep of PROFILE (default quick) into OUT (default runs/) on WORKERS cores, resuming; SWEEP_FLAGS=--skip-committed trains only what data/ lacks
+	$(BIN)/rtw sweep --profile $(PROFILE) --out $(OUT) --workers $(WORKERS) $(SWEEP_FLAGS)
 
 status: $(STAMP)  ## what is done, running, partial, parked, committed or missing in the sweep of PROFILE
 	$(BIN)/rtw status --profile $(PROFILE) --out $(OUT)

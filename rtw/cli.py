@@ -132,6 +132,12 @@ def _parser() -> argparse.ArgumentParser:
         help="runs parked in <data>/_inflight by another machine (rtw park) are resumed first",
     )
     s.add_argument(
+        "--skip-committed",
+        action="store_true",
+        help="leave out runs whose results are committed in <data>/ (rtw status: 'committed'): train only "
+        "what data/ lacks; without it every run of the profile is trained into --out",
+    )
+    s.add_argument(
         "--progress-every",
         type=float,
         default=60.0,
@@ -248,8 +254,13 @@ def _dispatch(args: argparse.Namespace) -> int:
             )
         from tqdm.auto import tqdm
 
-        out = Path(args.out)
-        todo = sum(experiments.job_state(j, out, profiles[n].name) != "done" for n, js in picked.items() for j in js)
+        out, data = Path(args.out), Path(args.data)
+
+        def counted(job: experiments.Job, profile: str) -> bool:
+            committed = args.skip_committed and (job.folder(data, profile) / "eval.json").exists()
+            return not committed and experiments.job_state(job, out, profile) != "done"
+
+        todo = sum(counted(j, profiles[n].name) for n, js in picked.items() for j in js)
         names = list(profiles)
         desc = f"sweep {profiles[names[0]].name}" if len(names) == 1 else f"sweep of {len(names)} profiles"
         with tqdm(total=todo, desc=desc, unit="run") as bar:
@@ -268,6 +279,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                 echo=echo,
                 progress_every_s=args.progress_every,
                 data=args.data,
+                skip_committed=args.skip_committed,
             )
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":

@@ -284,6 +284,7 @@ def sweep(
     echo: Any = print,
     progress_every_s: float = 60.0,
     data: str | Path | None = "data",
+    skip_committed: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every unfinished job of a profile, or of several; finished jobs are skipped, partial ones resumed.
 
@@ -305,7 +306,11 @@ def sweep(
     :param only: restrict to these jobs (default: the whole profile); with several profiles, to those
         of each profile's jobs that are in ``only``.
     :param echo: receives one line per finished run.
+    :param skip_committed: leave out the jobs whose results ``data`` already holds
+        (``<data>/<profile>/.../eval.json``): train only what the committed results lack.
     """
+    if skip_committed and data is None:
+        raise ValueError("skip_committed needs the data folder of the committed results")
     names = profile_names(profile_name)
     out = Path(out)
     chosen = None if only is None else list(only)
@@ -318,6 +323,11 @@ def sweep(
             jobs = chosen
         else:
             jobs = [j for j in profile.jobs() if j in chosen]
+        if skip_committed:
+            committed = [j for j in jobs if (j.folder(Path(data), profile.name) / "eval.json").exists()]
+            if committed:
+                echo(f"sweep {profile.name}: leaving out {len(committed)} runs committed in {data}/")
+            jobs = [j for j in jobs if j not in committed]
         selected.append((name, profile, jobs))
     for job in chosen or []:
         validate_job(job)

@@ -425,3 +425,17 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
         experiments.profile_names([group, group / "copy" / "variant_a.toml"])
     with pytest.raises(ValueError, match="holds no .toml profile"):
         experiments.profile_names(tmp_path / "runs" / "variant_a" / "tiny")
+
+
+def test_skip_committed_trains_only_what_data_lacks(tmp_path):
+    data, out, lines = tmp_path / "data", tmp_path / "runs", []
+    done = Job("tiny", "er", 0).folder(data, "smoke")
+    done.mkdir(parents=True)
+    (done / "eval.json").write_text("{}")
+    jobs = [Job("tiny", "er", 0), Job("tiny", "er", 1)]
+    results = sweep("smoke", out, workers=1, only=jobs, echo=lines.append, data=data, skip_committed=True)
+    assert [(r["seed"], "error" in r) for r in results] == [(1, False)]
+    assert lines[0] == f"sweep smoke: leaving out 1 runs committed in {data}/"
+    assert not jobs[0].folder(out, "smoke").exists() and job_state(jobs[1], out, "smoke") == "done"
+    with pytest.raises(ValueError, match="skip_committed needs the data folder"):
+        sweep("smoke", out, only=jobs, data=None, skip_committed=True)

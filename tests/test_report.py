@@ -291,6 +291,16 @@ def test_compute_table_is_the_last_progress_row_of_each_run(made: tuple[Path, Pa
     assert row["wall_h_total"] == pytest.approx(4 * (1 + 2 + 3) / 60)
 
 
+def test_runs_parked_in_inflight_are_not_results(tmp_path) -> None:
+    from rtw.results import run_folders
+
+    for folder in ("quick/nav/er/seed0", "_inflight/quick/nav/er/seed1"):
+        (tmp_path / folder).mkdir(parents=True)
+        (tmp_path / folder / "progress.csv").write_text("iteration,timesteps,wall_s\n0,10,1.0\n")
+    assert run_folders(tmp_path) == [tmp_path / "quick/nav/er/seed0"]
+    assert run_folders(tmp_path / "_inflight", "quick") == [tmp_path / "_inflight/quick/nav/er/seed1"]
+
+
 def test_make_figures_reproduces_the_committed_tables(tmp_path):
     """``make figures`` on the committed ``data/`` gives the committed ``figures/*.md`` and ``*.csv`` byte for
     byte (``benchmarks/figures_identity.py`` compares two folders likewise)."""
