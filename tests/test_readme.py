@@ -31,7 +31,7 @@ def test_readme_gymnasium_example_runs():
     (block,) = [b for b in python_blocks() if 'gym.make("rtw/' in b and "PPO.load" not in b]
     scope: dict = {}
     exec(compile(block, "README.md", "exec"), scope)
-    assert scope["env"].unwrapped.cfg.n_beams == 36 and scope["offroad"].unwrapped.cfg.difficulty == 0.7
+    assert scope["env"].unwrapped.cfg.n_beams == 36 and scope["offroad"].unwrapped.cfg.difficulty == 1.15
     assert {"reward_goal", "reward_progress"} <= set(scope["info"])
 
 
