@@ -70,7 +70,8 @@ def make_all(
     t2 = tables.table2(rs)
     disp2, missing2 = tables.table2_display(t2, rs)
     t2_note = missing2 + (
-        "\nMPPI is a planner with privileged map/terrain and pose (the envs' planner view); it is not trained. "
+        "\nMPPI is not trained. MPPI (privileged) reads the whole map or terrain and the pose (the envs' planner "
+        "view); MPPI (lidar only), the paper's kind, sees only the robot's scans, pose and goal (its sensor view). "
         "Success in % of held-out instances; time of successful trials; roll/pitch pooled over every step.\n\n"
     )
     written += write_table(
