@@ -255,12 +255,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         from tqdm.auto import tqdm
 
         out, data = Path(args.out), Path(args.data)
-
-        def counted(job: experiments.Job, profile: str) -> bool:
-            committed = args.skip_committed and (job.folder(data, profile) / "eval.json").exists()
-            return not committed and experiments.job_state(job, out, profile) != "done"
-
-        todo = sum(counted(j, profiles[n].name) for n, js in picked.items() for j in js)
+        if args.skip_committed:
+            quiet = lambda _: None  # noqa: E731  (the sweep says what it leaves out)
+            picked = {n: experiments.without_committed(profiles[n], js, out, data, quiet) for n, js in picked.items()}
+        todo = sum(experiments.job_state(j, out, profiles[n].name) != "done" for n, js in picked.items() for j in js)
         names = list(profiles)
         desc = f"sweep {profiles[names[0]].name}" if len(names) == 1 else f"sweep of {len(names)} profiles"
         with tqdm(total=todo, desc=desc, unit="run") as bar:

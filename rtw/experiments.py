@@ -54,6 +54,7 @@ __all__ = [
     "status",
     "sweep",
     "validate_job",
+    "without_committed",
 ]
 
 HEURISTIC_SPEEDS_MPS = (1.0, 2.0, 3.0, 4.0)
@@ -275,6 +276,28 @@ def _run_job_safely(profile_name: str, job: Job, out: str) -> dict[str, Any]:
         return {"task": job.task, "method": job.method, "seed": job.seed, "error": traceback.format_exc()}
 
 
+def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
+    """``jobs`` without those whose results ``data`` holds, nor the proxies of students committed without
+    their checkpoints (a proxy drives its student's checkpoint in ``out``); says what it left out."""
+    committed = [j for j in jobs if (j.folder(data, profile.name) / "eval.json").exists()]
+    if committed:
+        echo(f"sweep {profile.name}: leaving out {len(committed)} runs committed in {data}/")
+    jobs = [j for j in jobs if j not in committed]
+    orphans = [
+        j
+        for j in jobs
+        if j.task == PROXY_TASK
+        and (src := Job("offroad", j.method, j.seed)) not in jobs
+        and job_state(src, out, profile.name) != "done"
+    ]
+    if orphans:
+        echo(
+            f"sweep {profile.name}: leaving out {len(orphans)} proxy runs whose students are committed without "
+            "their checkpoints (retrain them to run it: drop --skip-committed)"
+        )
+    return [j for j in jobs if j not in orphans]
+
+
 def sweep(
     profile_name: str | Path | Iterable[str | Path],
     out: str | Path = "runs",
@@ -324,10 +347,7 @@ def sweep(
         else:
             jobs = [j for j in profile.jobs() if j in chosen]
         if skip_committed:
-            committed = [j for j in jobs if (j.folder(Path(data), profile.name) / "eval.json").exists()]
-            if committed:
-                echo(f"sweep {profile.name}: leaving out {len(committed)} runs committed in {data}/")
-            jobs = [j for j in jobs if j not in committed]
+            jobs = without_committed(profile, jobs, out, Path(data), echo)
         selected.append((name, profile, jobs))
     for job in chosen or []:
         validate_job(job)

@@ -437,5 +437,13 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
     assert [(r["seed"], "error" in r) for r in results] == [(1, False)]
     assert lines[0] == f"sweep smoke: leaving out 1 runs committed in {data}/"
     assert not jobs[0].folder(out, "smoke").exists() and job_state(jobs[1], out, "smoke") == "done"
+    # a proxy whose student is committed (no checkpoint in out) cannot run: left out, not failed
+    student = Job("offroad", "er", 0).folder(data, "smoke")
+    student.mkdir(parents=True)
+    (student / "eval.json").write_text("{}")
+    lines.clear()
+    proxy = [Job("offroad", "er", 0), Job("offroad_proxy", "er", 0)]
+    assert sweep("smoke", out, only=proxy, echo=lines.append, data=data, skip_committed=True) == []
+    assert "leaving out 1 proxy runs whose students are committed" in lines[1]
     with pytest.raises(ValueError, match="skip_committed needs the data folder"):
         sweep("smoke", out, only=jobs, data=None, skip_committed=True)
