@@ -254,31 +254,22 @@ def _dispatch(args: argparse.Namespace) -> int:
             )
         from tqdm.auto import tqdm
 
-        out, data = Path(args.out), Path(args.data)
-        if args.skip_committed:
-            quiet = lambda _: None  # noqa: E731  (the sweep says what it leaves out)
-            picked = {n: experiments.without_committed(profiles[n], js, out, data, quiet) for n, js in picked.items()}
-        todo = sum(experiments.job_state(j, out, profiles[n].name) != "done" for n, js in picked.items() for j in js)
-        names = list(profiles)
-        desc = f"sweep {profiles[names[0]].name}" if len(names) == 1 else f"sweep of {len(names)} profiles"
-        with tqdm(total=todo, desc=desc, unit="run") as bar:
+        plans = experiments.plan_sweep(
+            list(profiles),
+            args.out,
+            only=list(dict.fromkeys(j for jobs in picked.values() for j in jobs)),
+            data=args.data,
+            skip_committed=args.skip_committed,
+        )
+        desc = f"sweep {plans[0].profile.name}" if len(plans) == 1 else f"sweep of {len(plans)} profiles"
+        with tqdm(total=sum(len(p.todo) for p in plans), desc=desc, unit="run") as bar:
 
             def echo(line: str) -> None:
                 bar.write(line)
                 if line.startswith(("done ", "FAILED ")):
                     bar.update(1)
 
-            results = experiments.sweep(
-                names,
-                args.out,
-                args.workers,
-                args.backend,
-                only=list(dict.fromkeys(j for jobs in picked.values() for j in jobs)),
-                echo=echo,
-                progress_every_s=args.progress_every,
-                data=args.data,
-                skip_committed=args.skip_committed,
-            )
+            results = experiments.run_sweep(plans, args.out, args.workers, args.backend, echo, args.progress_every)
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
         names = experiments.profile_names(args.profile)

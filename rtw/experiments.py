@@ -14,6 +14,7 @@ import traceback
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import ExitStack
+from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -50,7 +51,10 @@ __all__ = [
     "known_tasks",
     "load_profile",
     "profile_names",
+    "SweepPlan",
+    "plan_sweep",
     "run_job",
+    "run_sweep",
     "status",
     "sweep",
     "validate_job",
@@ -298,6 +302,76 @@ def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, 
     return [j for j in jobs if j not in orphans]
 
 
+@dataclass(frozen=True)
+class SweepPlan:
+    """One profile's share of a sweep (:func:`plan_sweep`).
+
+    :param name: the profile as named (a built-in name or a ``.toml`` path): what a worker loads.
+    :param jobs: the jobs selected from it; ``todo``: those of them not done in ``out`` yet.
+    """
+
+    name: str
+    profile: Profile
+    jobs: list[Job]
+    todo: list[Job]
+
+
+def plan_sweep(
+    profile_name: str | Path | Iterable[str | Path],
+    out: str | Path = "runs",
+    only: Iterable[Job] | None = None,
+    echo: Any = print,
+    data: str | Path | None = "data",
+    skip_committed: bool = False,
+) -> list[SweepPlan]:
+    """What :func:`sweep` would run, one :class:`SweepPlan` per profile; the parameters are its own.
+
+    Every profile and job is checked before any folder is touched; then runs parked in
+    ``<data>/_inflight`` are copied into ``out`` (to be resumed), and a job finished in ``out`` under
+    another config is refused.
+    """
+    if skip_committed and data is None:
+        raise ValueError("skip_committed needs the data folder of the committed results")
+    names = profile_names(profile_name)
+    out = Path(out)
+    chosen = None if only is None else list(only)
+    profiles = [(name, load_profile(name)) for name in names]
+    for job in chosen if chosen is not None else [j for _, p in profiles for j in p.jobs()]:
+        validate_job(job)
+    selected: list[tuple[str, Profile, list[Job]]] = []
+    for name, profile in profiles:
+        if chosen is None:
+            jobs = profile.jobs()
+        elif len(names) == 1:
+            jobs = chosen
+        else:
+            jobs = [j for j in profile.jobs() if j in chosen]
+        if skip_committed:
+            jobs = without_committed(profile, jobs, out, Path(data), echo)
+        selected.append((name, profile, jobs))
+    if chosen is not None and len(names) > 1:
+        listed = {j for _, _, jobs in selected for j in jobs}
+        if stray := [j for j in chosen if j not in listed]:
+            run = f"{stray[0].task}/{stray[0].method}/seed{stray[0].seed}"
+            raise ValueError(f"run {run} is in none of the profiles {', '.join(p.name for _, p, _ in selected)}")
+    plans: list[SweepPlan] = []
+    for name, profile, jobs in selected:
+        if data is not None:
+            picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: _lock_is_held(f / "lock"))
+            if picked:
+                echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
+            for folder in stale:
+                echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
+        todo = [j for j in jobs if job_state(j, out, profile.name) != "done"]
+        changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
+        if changed:  # finished under another config: skipping them would pass old results off as the new config's
+            job, change = changed[0]
+            more = f" (and {len(changed) - 1} more runs)" if len(changed) > 1 else ""
+            raise _refuse_changed(job.folder(out, profile.name), change + more)
+        plans.append(SweepPlan(name, profile, jobs, todo))
+    return plans
+
+
 def sweep(
     profile_name: str | Path | Iterable[str | Path],
     out: str | Path = "runs",
@@ -332,80 +406,56 @@ def sweep(
     :param skip_committed: leave out the jobs whose results ``data`` already holds
         (``<data>/<profile>/.../eval.json``): train only what the committed results lack.
     """
-    if skip_committed and data is None:
-        raise ValueError("skip_committed needs the data folder of the committed results")
-    names = profile_names(profile_name)
-    out = Path(out)
-    chosen = None if only is None else list(only)
-    selected: list[tuple[str, Profile, list[Job]]] = []
-    for name in names:  # every profile and job checked before any folder is touched
-        profile = load_profile(name)
-        if chosen is None:
-            jobs = profile.jobs()
-        elif len(names) == 1:
-            jobs = chosen
-        else:
-            jobs = [j for j in profile.jobs() if j in chosen]
-        if skip_committed:
-            jobs = without_committed(profile, jobs, out, Path(data), echo)
-        selected.append((name, profile, jobs))
-    for job in chosen or []:
-        validate_job(job)
-    if chosen is not None and len(names) > 1:
-        listed = {j for _, _, jobs in selected for j in jobs}
-        if stray := [j for j in chosen if j not in listed]:
-            run = f"{stray[0].task}/{stray[0].method}/seed{stray[0].seed}"
-            raise ValueError(f"run {run} is in none of the profiles {', '.join(p.name for _, p, _ in selected)}")
-    plans: list[tuple[str, Profile, list[Job]]] = []
-    for name, profile, jobs in selected:
-        for job in jobs:
-            validate_job(job)
-        if data is not None:
-            picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: _lock_is_held(f / "lock"))
-            if picked:
-                echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
-            for folder in stale:
-                echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
-        todo = [j for j in jobs if job_state(j, out, profile.name) != "done"]
-        changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
-        if changed:  # finished under another config: skipping them would pass old results off as the new config's
-            job, change = changed[0]
-            more = f" (and {len(changed) - 1} more runs)" if len(changed) > 1 else ""
-            raise _refuse_changed(job.folder(out, profile.name), change + more)
-        plans.append((name, profile, todo))
+    plans = plan_sweep(profile_name, out, only, echo, data, skip_committed)
+    return run_sweep(plans, out, workers, backend, echo, progress_every_s)
 
-    def nothing_to_do(profile: Profile) -> None:
-        selected_jobs = next(jobs for _, p, jobs in selected if p is profile)
-        echo(f"sweep {profile.name}: " + ("nothing to do, every run is done" if selected_jobs else "no run selected"))
+
+def run_sweep(
+    plans: list[SweepPlan],
+    out: str | Path = "runs",
+    workers: int = 2,
+    backend: str = "local",
+    echo: Any = print,
+    progress_every_s: float = 60.0,
+) -> list[dict[str, Any]]:
+    """Run the ``todo`` of each plan of :func:`plan_sweep` in one pool (the parameters are :func:`sweep`'s)."""
+    out = Path(out)
+    tag = len(plans) > 1
+
+    def nothing_to_do(plan: SweepPlan) -> None:
+        echo(f"sweep {plan.profile.name}: " + ("nothing to do, every run is done" if plan.jobs else "no run selected"))
 
     results: list[dict[str, Any]] = []
-    if not any(todo for _, _, todo in plans):
-        for _, profile, _ in plans:
-            nothing_to_do(profile)
+    if not any(plan.todo for plan in plans):
+        for plan in plans:
+            nothing_to_do(plan)
         return results
     with ExitStack() as stack:
         loggers: dict[str, Any] = {}
-        for name, profile, todo in plans:
-            if not todo:
-                nothing_to_do(profile)
+        for plan in plans:
+            if not plan.todo:
+                nothing_to_do(plan)
                 continue
-            where = f"{profile.name}/" if len(names) > 1 else ""
-            in_flight = [(f"{where}{j.task}/{j.method}/seed{j.seed}", j.folder(out, profile.name)) for j in todo]
+            where = f"{plan.profile.name}/" if tag else ""
+            in_flight = [
+                (f"{where}{j.task}/{j.method}/seed{j.seed}", j.folder(out, plan.profile.name)) for j in plan.todo
+            ]
             monitor = stack.enter_context(
-                SweepMonitor(in_flight, out / profile.name / LOG_NAME, echo, progress_every_s, _lock_is_held)
+                SweepMonitor(in_flight, out / plan.profile.name / LOG_NAME, echo, progress_every_s, _lock_is_held)
             )
 
             def echo_and_log(line: str, monitor: SweepMonitor = monitor) -> None:
                 echo(line)
                 monitor.log(line)
 
-            loggers[name] = echo_and_log
-            echo_and_log(f"sweep {profile.name}: {len(todo)} runs to do, backend={backend}, workers={workers}")
+            loggers[plan.name] = echo_and_log
+            todo = f"{len(plan.todo)} runs to do, backend={backend}, workers={workers}"
+            echo_and_log(f"sweep {plan.profile.name}: {todo}")
         # the Table III proxy drives trained off-road students: it runs after the training jobs
         for proxy_phase in (False, True):
-            phase = [(n, j) for n, _, todo in plans for j in todo if (j.task == PROXY_TASK) == proxy_phase]
+            phase = [(p.name, j) for p in plans for j in p.todo if (j.task == PROXY_TASK) == proxy_phase]
             if phase:
-                results += _execute(phase, str(out), workers, backend, loggers, len(names) > 1)
+                results += _execute(phase, str(out), workers, backend, loggers, tag)
     return results
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from rtw import cli
-from rtw.experiments import CONTROLLER_METHODS, Job, _job_summary, run_job, sweep
+from rtw.experiments import CONTROLLER_METHODS, Job, _job_summary, job_state, run_job, sweep
 from rtw.training import METHODS
 
 
@@ -164,3 +164,17 @@ def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys,
     assert code == 0 and lines[-1] == f"missing={5 * len(names)}"
     assert "missing      nav_landscape_c0_p0_s1: nav/er/seed0" in lines
     assert {line.split(": ")[0].split()[-1] for line in lines[:-1]} == {Path(n).stem for n in names}
+
+
+def test_sweep_skip_committed_trains_and_counts_only_what_data_lacks(tmp_path, capsys):
+    profile, out, data = tmp_path / "mine.toml", tmp_path / "runs", tmp_path / "data"
+    profile.write_text('extends = "smoke"\n[sweep]\ntasks = ["tiny"]\nmethods = ["er"]\nseeds = [0, 1]\n')
+    committed = Job("tiny", "er", 0).folder(data, "mine")
+    committed.mkdir(parents=True)
+    (committed / "eval.json").write_text("{}")
+    argv = ["sweep", "--profile", str(profile), "--out", str(out), "--data", str(data), "--workers", "1"]
+    code, stdout, err = run([*argv, "--skip-committed", "--progress-every", "0"], capsys)
+    assert code == 0, err
+    assert f"sweep mine: leaving out 1 runs committed in {data}/" in stdout
+    assert "1/1" in err and "2/2" not in err  # the progress bar counts the one run trained
+    assert [job_state(Job("tiny", "er", seed), out, "mine") for seed in (0, 1)] == ["missing", "done"]

@@ -437,6 +437,9 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
     assert [(r["seed"], "error" in r) for r in results] == [(1, False)]
     assert lines[0] == f"sweep smoke: leaving out 1 runs committed in {data}/"
     assert not jobs[0].folder(out, "smoke").exists() and job_state(jobs[1], out, "smoke") == "done"
+    # the plan a sweep runs (and the CLI sizes its progress bar by): committed left out, done not redone
+    (plan,) = experiments.plan_sweep("smoke", out, [*jobs, Job("tiny", "er", 2)], lines.append, data, True)
+    assert (plan.jobs, plan.todo) == ([jobs[1], Job("tiny", "er", 2)], [Job("tiny", "er", 2)])
     # a proxy whose student is committed (no checkpoint in out) cannot run: left out, not failed
     student = Job("offroad", "er", 0).folder(data, "smoke")
     student.mkdir(parents=True)
