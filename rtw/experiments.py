@@ -346,14 +346,14 @@ def plan_sweep(
             jobs = chosen
         else:
             jobs = [j for j in profile.jobs() if j in chosen]
-        if skip_committed:
-            jobs = without_committed(profile, jobs, out, Path(data), echo)
         selected.append((name, profile, jobs))
-    if chosen is not None and len(names) > 1:
+    if chosen is not None and len(names) > 1:  # before leaving out the committed: those are listed too
         listed = {j for _, _, jobs in selected for j in jobs}
         if stray := [j for j in chosen if j not in listed]:
             run = f"{stray[0].task}/{stray[0].method}/seed{stray[0].seed}"
             raise ValueError(f"run {run} is in none of the profiles {', '.join(p.name for _, p, _ in selected)}")
+    if skip_committed:
+        selected = [(n, p, without_committed(p, jobs, out, Path(data), echo)) for n, p, jobs in selected]
     plans: list[SweepPlan] = []
     for name, profile, jobs in selected:
         if data is not None:

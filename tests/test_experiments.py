@@ -416,6 +416,17 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
     assert lines == ["sweep variant_a: no run selected", "sweep variant_b: nothing to do, every run is done"]
     with pytest.raises(ValueError, match="run tiny/er/seed7 is in none of the profiles variant_a, variant_b"):
         sweep(group, out, only=[Job("tiny", "er", 7)], echo=lines.append, data=None)
+    # a run committed in data/ is still one of its profile's runs: left out, not refused (rtw sweep's only)
+    committed = Job("tiny", "er", 1).folder(tmp_path / "data", "variant_b")
+    committed.mkdir(parents=True)
+    (committed / "eval.json").write_text("{}")
+    plans = experiments.plan_sweep(
+        group, out, [Job("tiny", "er", 0), Job("tiny", "er", 1)], lines.append, tmp_path / "data", True
+    )
+    assert [(p.profile.name, p.jobs) for p in plans] == [
+        ("variant_a", [Job("tiny", "er", 0)]),
+        ("variant_b", [Job("tiny", "er", 0)]),
+    ]
     # the same file named twice counts once
     same = [group / "variant_a.toml", str(group / "variant_a.toml").replace(str(tmp_path), str(tmp_path) + "/.")]
     assert len(experiments.profile_names(same)) == 1
