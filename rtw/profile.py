@@ -12,11 +12,14 @@ import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rtw.config import check_fields, check_names, field_names
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
 from rtw.runfiles import config_as_saved
+
+if TYPE_CHECKING:
+    from rtw.proxy import ProxyConfig
 
 PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
@@ -115,7 +118,7 @@ class Profile:
         """:meth:`run_config` as its run folder's ``config.json`` holds it."""
         return config_as_saved(self.run_config(task, method, seed))
 
-    def proxy_config(self, seed: int = 0):
+    def proxy_config(self, seed: int = 0) -> ProxyConfig:
         """The Table III proxy's :class:`rtw.proxy.ProxyConfig` from the profile's ``[proxy]`` table."""
         from rtw.proxy import ProxyConfig
 

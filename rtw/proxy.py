@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -20,6 +20,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from rtw.controllers import Controller
 from rtw.episodes import run_episodes, summarize
+
+if TYPE_CHECKING:
+    from rtw.envs.offroad import OffroadPlannerView
 
 
 @dataclass
@@ -88,20 +91,20 @@ class DomainRandomization(gym.Wrapper):
         noise = self.rng.normal(0.0, self.config.obs_noise, size=obs.shape)
         return np.clip(obs + noise, self.observation_space.low, self.observation_space.high).astype(np.float32)
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         self._randomise()
         obs, info = self.env.reset(**kwargs)
         self._queue = [np.zeros(self.action_space.shape, np.float32)] * self.draw["latency_steps"]
         return self._noisy(obs), info
 
-    def step(self, action):
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._queue.append(np.asarray(action, dtype=np.float32))
         obs, reward, terminated, truncated, info = self.env.step(self._queue.pop(0))
         if terminated or truncated:
             info = {**info, "metrics": {**info.get("metrics", {}), **self.draw}}
         return self._noisy(obs), reward, terminated, truncated, info
 
-    def planner_view(self):
+    def planner_view(self) -> OffroadPlannerView:
         return self.env.unwrapped.planner_view()
 
 

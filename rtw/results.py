@@ -18,7 +18,7 @@ import json
 import math
 import shutil
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +88,11 @@ def iqm(x: np.ndarray, axis: int = -1) -> np.ndarray:
 
 
 def bootstrap_ci(
-    x: Sequence[float], statistic=np.mean, confidence: float = 0.95, n_resamples: int = 2000, seed: int = 0
+    x: Sequence[float],
+    statistic: Callable[[np.ndarray], float] = np.mean,
+    confidence: float = 0.95,
+    n_resamples: int = 2000,
+    seed: int = 0,
 ) -> tuple[float, float]:
     """Percentile-bootstrap confidence interval of ``statistic`` over the finite values of ``x``.
 

@@ -54,10 +54,12 @@ class _SpacesOnly(gym.Env):
         self.observation_space = gym.spaces.Box(-10.0, 10.0, (obs_dim,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_aux,), np.float32)
 
-    def reset(self, *, seed=None, options=None):  # pragma: no cover - never called
+    def reset(
+        self, *, seed: int | None = None, options: dict | None = None
+    ) -> tuple:  # pragma: no cover - never called
         raise RuntimeError("the teacher's placeholder env is not meant to be stepped")
 
-    def step(self, action):  # pragma: no cover - never called
+    def step(self, action: np.ndarray) -> tuple:  # pragma: no cover - never called
         raise RuntimeError("the teacher's placeholder env is not meant to be stepped")
 
 

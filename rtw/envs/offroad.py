@@ -267,7 +267,7 @@ class OffroadEnv(gym.Env):
         self._shade = None
 
     # ------------------------------------------------------------------ gym API
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode on the next instance; ``options`` may name ``{"instance": i}`` of this
         env's split or give ``{"terrain": Terrain}`` (its own start, heading and goal; instance -1)."""
         super().reset(seed=seed)
@@ -310,7 +310,7 @@ class OffroadEnv(gym.Env):
         self._trail = [(self._pos[0], self._pos[1])]
         return self._obs(), {"instance": index}
 
-    def step(self, action):
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._check_open()
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,):
@@ -474,7 +474,7 @@ class OffroadEnv(gym.Env):
             row = int((t.y_max - y) / (t.y_max - t.y_min) * (S - 1))
             return row, col
 
-        def disc(x: float, y: float, r: int, color) -> None:
+        def disc(x: float, y: float, r: int, color: Sequence[float]) -> None:
             row, col = px(x, y)
             rr, cc = np.ogrid[:S, :S]
             img[(rr - row) ** 2 + (cc - col) ** 2 <= r * r] = color
@@ -485,7 +485,7 @@ class OffroadEnv(gym.Env):
         disc(self._pos[0], self._pos[1], 3, (0.9, 0.1, 0.1))
         return (img * 255).astype(np.uint8)
 
-    def render(self):
+    def render(self) -> np.ndarray:
         return self.render_rgb()
 
     def close(self) -> None:

@@ -23,7 +23,7 @@ Generation: :mod:`rtw.envs.terrain_gen` (the ``rock_fields`` and ``hills_v1`` ge
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -268,7 +268,7 @@ class Terrain:
             h = h - self.height(x, y)
         return h
 
-    def slope_deg_percentiles(self, q=(50, 90), margin: float | None = None) -> np.ndarray:
+    def slope_deg_percentiles(self, q: Sequence[float] = (50, 90), margin: float | None = None) -> np.ndarray:
         """Percentiles of the grid slope (degrees) inside the playable area (rim excluded)."""
         gx, gy = np.gradient(self.heights, self.resolution)
         slope = np.rad2deg(np.arctan(np.hypot(gx, gy)))

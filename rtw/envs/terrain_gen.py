@@ -157,7 +157,7 @@ _HILLS_V1 = dict(
 """The ``hills_v1`` generator's defaults where they differ from the dataclass defaults."""
 
 
-def build_heights(cfg: TerrainConfig, rng: np.random.Generator):
+def build_heights(cfg: TerrainConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Heights (n, n), start (2,), goal (2,) and start yaw (rad) of one terrain of ``cfg``'s generator,
     drawn from ``rng``."""
     return (_hills_v1 if cfg.generator == "hills_v1" else _rock_fields)(cfg, rng)

@@ -26,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
 from rtw.config import check_fields
 from rtw.rewards import RewardSpec
@@ -109,7 +110,7 @@ class TinyVecEnv(VecEnv):
             raise ValueError(f"NaN or inf action for env {int(bad[0])}: {a[bad[0]].tolist()}")
         self._actions = np.clip(a, -1.0, 1.0)
 
-    def step_wait(self):
+    def step_wait(self) -> VecEnvStepReturn:
         c = self.config
         x_old = self.x.copy()
         a = self._actions[:, 0]
@@ -164,21 +165,21 @@ class TinyVecEnv(VecEnv):
     def close(self) -> None:
         pass
 
-    def _indices(self, indices) -> list[int]:
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
         if indices is None:
             return list(range(self.num_envs))
         return [indices] if isinstance(indices, int) else list(indices)
 
-    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return [getattr(self, attr_name) for _ in self._indices(indices)]
 
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         setattr(self, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
         return [getattr(self, method_name)(*method_args, **method_kwargs) for _ in self._indices(indices)]
 
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._indices(indices)]
 
     def seed(self, seed: int | None = None) -> Sequence[None]:

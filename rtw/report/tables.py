@@ -281,7 +281,15 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
         g = base_final[(base_final["task"] == task) & (base_final["method"] == method)]
         return g[g["seed"].isin(seeds)].sort_values("seed")
 
-    def row(variant: str, profile: str, change: str, task: str, method: str, g: pd.DataFrame, diff=None) -> dict:
+    def row(
+        variant: str,
+        profile: str,
+        change: str,
+        task: str,
+        method: str,
+        g: pd.DataFrame,
+        diff: Sequence[float] | None = None,
+    ) -> dict:
         x = g["success_rate"].to_numpy(float)
         lo, hi = mean_ci(x)
         d = diff if diff is not None else (float("nan"),) * 3
