@@ -368,9 +368,8 @@ def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
             folder = data / profile / "nav" / method / f"seed{seed}"
             folder.mkdir(parents=True)
             (folder / "eval.json").write_text(json.dumps({"summary": {"success_rate": level}, "episodes": []}))
-            pd.DataFrame({"iteration": [0, 1], "timesteps": [10, 20], "w_safety": [0.5, 0.1]}).to_csv(
-                folder / "progress.csv", index=False
-            )
+            progress = {"iteration": [0, 1], "timesteps": [10, 20], "w_safety": [0.5, 0.1], "success_rate": [0.2, 0.0]}
+            pd.DataFrame(progress).to_csv(folder / "progress.csv", index=False)
     t = misspecified.misspecified_table(data)
     rtw = t[t["method"] == "rtw"].iloc[0]
     assert rtw["n_seeds"] == 3 and rtw["success_mean"] == pytest.approx(0.6)
@@ -379,3 +378,5 @@ def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
     fig = misspecified.plot_wrong_term_weight(data)
     (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() > 1.5]
     np.testing.assert_allclose(line.get_ydata(), [0.5, 0.1])
+    (success,) = [ln for ln in fig.axes[1].get_lines() if ln.get_linewidth() > 1.5]  # the teacher's reward
+    np.testing.assert_allclose(success.get_ydata(), [0.2, 0.0])

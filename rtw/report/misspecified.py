@@ -81,11 +81,12 @@ def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
-    """RTW's weight on the safety term over training: with the wrong expert and with the correct one
-    (mean over seeds, each seed faint)."""
+    """RTW's weight on the safety term over training, with the wrong expert and with the correct one
+    (mean over seeds, each seed faint); below it, the student's training success (the fraction of its
+    episodes that reach the goal), whose goal reward is the teacher's reward."""
     root = Path(data_dir)
-    fig = Figure(figsize=(6.5, 3.6))
-    ax = fig.subplots()
+    fig = Figure(figsize=(6.5, 5.4))
+    ax, ax_success = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     drawn = False
     for profile, color, label in (
         (PROFILE, "tab:red", "mis-specified safety (x10 per second)"),
@@ -98,20 +99,24 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
         prog = prog[(prog["task"] == "nav") & (prog["method"] == "rtw")]
         if prog.empty:
             continue
-        for _, g in prog.groupby("seed"):
-            ax.plot(g["timesteps"] / 1e6, g[col], color=color, alpha=0.2, lw=0.7)
-        mean = prog.groupby("timesteps")[col].mean()
-        ax.plot(
-            mean.index / 1e6, mean.to_numpy(), color=color, lw=1.8, label=f"{label}, {prog['seed'].nunique()} seeds"
-        )
+        panels = [(ax, col)] + ([(ax_success, "success_rate")] if "success_rate" in prog else [])
+        for axis, column in panels:
+            for _, g in prog.groupby("seed"):
+                axis.plot(g["timesteps"] / 1e6, g[column], color=color, alpha=0.2, lw=0.7)
+            mean = prog.groupby("timesteps")[column].mean()
+            axis.plot(
+                mean.index / 1e6, mean.to_numpy(), color=color, lw=1.8, label=f"{label}, {prog['seed'].nunique()} seeds"
+            )
         drawn = True
     if drawn:
         ax.legend(fontsize=7, loc="best")
     else:
         ax.text(0.5, 0.5, f"no RTW runs yet under data/{PROFILE}/", ha="center", va="center", transform=ax.transAxes)
-    ax.set_ylim(-0.02, 1.02)
-    ax.set_xlabel("environment steps (M)")
+    for axis in (ax, ax_success):
+        axis.set_ylim(-0.02, 1.02)
     ax.set_ylabel(f"RTW weight on {WRONG_TERM}")
+    ax_success.set_ylabel("student's training\nsuccess (teacher's reward)", fontsize=8)
+    ax_success.set_xlabel("environment steps (M)")
     ax.set_title("A wrong expert: does the teacher turn the wrong term down?", fontsize=9)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
