@@ -353,7 +353,7 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
     rtw_w = landscape.rtw_final_weights(data)
     assert rtw_w[["w_collision", "w_progress", "w_safety"]].to_numpy().tolist() == [[0.9, 0.1, 0.3]] * 3
     note = landscape.landscape_note(table, landscape.factorial_effects(runs), rtw_w)
-    assert "Best fixed weighting so far: (1, 0, 0) at 81.0 %" in note and "collision +20.0" in note
+    assert "Best fixed weighting: (1, 0, 0) at 81.0 %" in note and "collision +20.0" in note
 
 
 def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:

@@ -158,10 +158,16 @@ def landscape_note(table: pd.DataFrame, effects: pd.DataFrame, rtw_w: pd.DataFra
     ]
     lines = []
     best = table.iloc[0]
-    lines.append(
-        f"- Best fixed weighting so far: {best['weights']} at {100 * best['success_mean']:.1f} % "
-        f"[{100 * best['ci_low']:.1f}, {100 * best['ci_high']:.1f}] ({best['n_seeds']} seeds)."
+    line = (
+        f"- Best fixed weighting{' so far' if missing else ''}: {best['weights']} at "
+        f"{100 * best['success_mean']:.1f} % [{100 * best['ci_low']:.1f}, {100 * best['ci_high']:.1f}] "
+        f"({best['n_seeds']} seeds)"
     )
+    if len(table) > 1:
+        nxt = table.iloc[1]
+        overlap = "overlap" if nxt["ci_high"] >= best["ci_low"] else "do not overlap"
+        line += f"; next {nxt['weights']} at {100 * nxt['success_mean']:.1f} % (their CIs {overlap})"
+    lines.append(line + ".")
     if missing:
         lines.append(f"- Corners without runs yet: {', '.join(missing)} (the effects need all eight).")
     if len(effects):
