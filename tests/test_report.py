@@ -354,6 +354,9 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
     assert rtw_w[["w_collision", "w_progress", "w_safety"]].to_numpy().tolist() == [[0.9, 0.1, 0.3]] * 3
     note = landscape.landscape_note(table, landscape.factorial_effects(runs), rtw_w)
     assert "Best fixed weighting: (1, 0, 0) at 81.0 %" in note and "collision +20.0" in note
+    assert "next (1, 1, 0) at 81.0 % (their CIs overlap)" in note
+    one_seed = landscape.landscape_table(runs[runs["seed"] == 0])  # no CIs: nothing said of their overlap
+    assert "next (1, 1, 0) at 80.0 %." in landscape.landscape_note(one_seed, effects.iloc[:0], rtw_w)
 
 
 def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:

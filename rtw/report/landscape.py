@@ -165,8 +165,9 @@ def landscape_note(table: pd.DataFrame, effects: pd.DataFrame, rtw_w: pd.DataFra
     )
     if len(table) > 1:
         nxt = table.iloc[1]
-        overlap = "overlap" if nxt["ci_high"] >= best["ci_low"] else "do not overlap"
-        line += f"; next {nxt['weights']} at {100 * nxt['success_mean']:.1f} % (their CIs {overlap})"
+        line += f"; next {nxt['weights']} at {100 * nxt['success_mean']:.1f} %"
+        if np.isfinite([best["ci_low"], nxt["ci_high"]]).all():  # one seed has no CI
+            line += f" (their CIs {'overlap' if nxt['ci_high'] >= best['ci_low'] else 'do not overlap'})"
     lines.append(line + ".")
     if missing:
         lines.append(f"- Corners without runs yet: {', '.join(missing)} (the effects need all eight).")
