@@ -335,11 +335,9 @@ def plan_sweep(
     names = profile_names(profile_name)
     out = Path(out)
     chosen = None if only is None else list(only)
-    profiles = [(name, load_profile(name)) for name in names]
-    for job in chosen if chosen is not None else [j for _, p in profiles for j in p.jobs()]:
-        validate_job(job)
     selected: list[tuple[str, Profile, list[Job]]] = []
-    for name, profile in profiles:
+    for name in names:
+        profile = load_profile(name)
         if chosen is None:
             jobs = profile.jobs()
         elif len(names) == 1:
@@ -347,6 +345,8 @@ def plan_sweep(
         else:
             jobs = [j for j in profile.jobs() if j in chosen]
         selected.append((name, profile, jobs))
+    for job in chosen if chosen is not None else [j for _, _, jobs in selected for j in jobs]:
+        validate_job(job)
     if chosen is not None and len(names) > 1:  # before leaving out the committed: those are listed too
         listed = {j for _, _, jobs in selected for j in jobs}
         if stray := [j for j in chosen if j not in listed]:
@@ -449,8 +449,8 @@ def run_sweep(
                 monitor.log(line)
 
             loggers[plan.name] = echo_and_log
-            todo = f"{len(plan.todo)} runs to do, backend={backend}, workers={workers}"
-            echo_and_log(f"sweep {plan.profile.name}: {todo}")
+            setup = f"backend={backend}, workers={workers}"
+            echo_and_log(f"sweep {plan.profile.name}: {len(plan.todo)} runs to do, {setup}")
         # the Table III proxy drives trained off-road students: it runs after the training jobs
         for proxy_phase in (False, True):
             phase = [(p.name, j) for p in plans for j in p.todo if (j.task == PROXY_TASK) == proxy_phase]

@@ -99,8 +99,7 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
         prog = prog[(prog["task"] == "nav") & (prog["method"] == "rtw")]
         if prog.empty:
             continue
-        panels = [(ax, col)] + ([(ax_success, "success_rate")] if "success_rate" in prog else [])
-        for axis, column in panels:
+        for axis, column in ((ax, col), (ax_success, "success_rate")):
             for _, g in prog.groupby("seed"):
                 axis.plot(g["timesteps"] / 1e6, g[column], color=color, alpha=0.2, lw=0.7)
             mean = prog.groupby("timesteps")[column].mean()
