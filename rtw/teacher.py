@@ -146,6 +146,10 @@ class Teacher(WeightSource):
     def tell(self, stats: IterationStats) -> dict[str, float]:
         if self.current is None:
             raise RuntimeError("Teacher.tell() called before ask()")
+        if np.shape(stats.aux_means) != (self.n_aux,):
+            raise ValueError(
+                f"the teacher has {self.n_aux} auxiliary terms, got aux_means of shape {np.shape(stats.aux_means)}"
+            )
         super().tell(stats)
         cfg = self.config
         reward = self.teacher_reward(stats)
@@ -153,22 +157,25 @@ class Teacher(WeightSource):
         frame = np.concatenate([weights, [stats.primary_mean], stats.aux_means]).astype(np.float64)
         frame[self.n_aux :] *= cfg.state_scale
         self.frames.append(frame)
-        # with lag 1 the reward of this iteration belongs to the previous iteration's weights
-        if cfg.reward_lag == 0:
-            self._store(self.current, reward)
-        else:
-            if self.pending is not None:
-                self._store(self.pending, reward)
-            self.pending = self.current
-        self.current = None
         self.episode_step += 1
         if cfg.episode_length is not None and self.episode_step >= cfg.episode_length:
             self.episode_step = 0
             self.episode_start = True
             self.frames.extend([self.frames[-1]] * cfg.history)
+        # with lag 1 the reward of this iteration belongs to the previous iteration's weights, whose
+        # successor state is the running iteration's (not the state after it)
+        if cfg.reward_lag == 0:
+            self._store(self.current, reward, self.observation(), self.episode_start)
+        else:
+            if self.pending is not None:
+                self._store(self.pending, reward, self.current["obs"], self.current["episode_start"])
+            self.pending = self.current
+        self.current = None
         return self._log_values(reward)
 
-    def _store(self, transition: dict[str, Any], reward: float) -> None:
+    def _store(self, transition: dict[str, Any], reward: float, next_obs: np.ndarray, next_start: bool) -> None:
+        """Add one rewarded transition; a full buffer triggers an update that bootstraps from
+        ``next_obs``, the transition's successor state (``next_start``: it begins a new episode)."""
         buf = self.model.rollout_buffer
         buf.add(
             transition["obs"][None],
@@ -179,16 +186,15 @@ class Teacher(WeightSource):
             transition["log_prob"],
         )
         if buf.full:
-            self._update()
+            self._update(next_obs, next_start)
 
-    def _update(self) -> None:
-        """One PPO update of the teacher on its ``n_steps`` stored transitions."""
+    def _update(self, next_obs: np.ndarray, next_start: bool) -> None:
+        """One PPO update of the teacher on its ``n_steps`` stored transitions; the last one's
+        successor is ``next_obs`` (no bootstrap when ``next_start``: a new teacher episode)."""
         model, buf = self.model, self.model.rollout_buffer
-        next_obs = th.as_tensor(self.observation()[None], device=model.device)
         with th.no_grad():
-            last_value = model.policy.predict_values(next_obs)
-        # a new teacher episode starting at the next step means no bootstrap across the boundary
-        buf.compute_returns_and_advantage(last_values=last_value, dones=np.array([self.episode_start]))
+            last_value = model.policy.predict_values(th.as_tensor(next_obs[None], device=model.device))
+        buf.compute_returns_and_advantage(last_values=last_value, dones=np.array([next_start]))
         model._current_progress_remaining = 1.0
         model.train()
         buf.reset()

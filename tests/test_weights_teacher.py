@@ -80,24 +80,24 @@ def test_teacher_state_roundtrip_continues_identically():
     import torch
 
     cfg = TeacherConfig(n_steps=3)
-    t = Teacher(2, cfg, seed=0)
+    t = Teacher(3, cfg, seed=0)
     for i in range(4):
         t.ask()
-        t.tell(stats(p=0.1 * i, aux=(0.1, 0.2)))
+        t.tell(stats(p=0.1 * i, aux=(0.1, 0.2, 0.0)))
     state = t.state_dict()
     rng, np_rng = torch.get_rng_state(), np.random.get_state()  # noqa: NPY002
     a = []
     for _ in range(5):
         a.append(t.ask())
-        t.tell(stats(p=0.3, aux=(0.0, 0.1)))
-    t2 = Teacher(2, cfg, seed=5)
+        t.tell(stats(p=0.3, aux=(0.0, 0.1, 0.2)))
+    t2 = Teacher(3, cfg, seed=5)
     t2.load_state_dict(state)
     torch.set_rng_state(rng)
     np.random.set_state(np_rng)  # noqa: NPY002
     b = []
     for _ in range(5):
         b.append(t2.ask())
-        t2.tell(stats(p=0.3, aux=(0.0, 0.1)))
+        t2.tell(stats(p=0.3, aux=(0.0, 0.1, 0.2)))
     np.testing.assert_allclose(a, b, rtol=1e-6)
 
 
@@ -116,6 +116,73 @@ def test_bad_teacher_config(kwargs, match):
         TeacherConfig(**kwargs)
 
 
+def test_tell_with_the_wrong_number_of_auxiliary_means_is_an_error():
+    t = Teacher(3)
+    t.ask()
+    with pytest.raises(ValueError, match="3 auxiliary"):
+        t.tell(stats(aux=(0.1, 0.2)))
+
+
 def test_tell_before_ask_is_an_error():
     with pytest.raises(RuntimeError, match="before ask"):
         Teacher(2).tell(stats(aux=(0, 0)))
+
+
+def _captured_updates(cfg: TeacherConfig, rewards: list[float]) -> tuple[Teacher, list, list]:
+    """Drive a teacher through ``rewards`` (success rates); record, per update, the buffer's returns
+    and advantages and, per ask, the state the teacher saw."""
+    t = Teacher(3, cfg, seed=0)
+    seen, updates = [], []
+
+    def capture() -> None:
+        buf = t.model.rollout_buffer
+        updates.append((buf.returns.ravel().copy(), buf.advantages.ravel().copy(), buf.values.ravel().copy()))
+
+    t.model.train = capture
+    for r in rewards:
+        t.ask()
+        seen.append(t.current["obs"].copy())
+        t.tell(stats(succ=r))
+    return t, seen, updates
+
+
+def _value(t: Teacher, obs: np.ndarray) -> float:
+    import torch as th
+
+    with th.no_grad():
+        return float(t.model.policy.predict_values(th.as_tensor(obs[None])).item())
+
+
+@pytest.mark.parametrize("lag", [0, 1])
+def test_teacher_bootstraps_from_the_stored_transitions_successor(lag):
+    """GAE with lambda = 1: returns are r_0 + gamma r_1 + gamma^2 V(successor of the last transition).
+    With lag 1 the transition of iteration t is rewarded at t + 1 and its successor is the state seen
+    at the ask of t + 1, not the state after iteration t + 1 (the bug this guards)."""
+    g = 0.9
+    cfg = TeacherConfig(n_steps=2, gamma=g, gae_lambda=1.0, reward="success_rate", reward_scale=1.0, reward_lag=lag)
+    rewards = [0.2, 0.7, 0.4, 0.9]
+    t, seen, updates = _captured_updates(cfg, rewards)
+    assert len(updates) == 2 if lag == 0 else len(updates) == 1
+    returns, advantages, values = updates[0]
+    # lag 0: transitions (s0, r0), (s1, r1), successor s2; lag 1: (s0, r1), (s1, r2), successor s2
+    r = rewards[lag : lag + 2]
+    successor = seen[2]
+    expected = np.array([r[0] + g * r[1] + g * g * _value(t, successor), r[1] + g * _value(t, successor)])
+    np.testing.assert_allclose(returns, expected, rtol=1e-5)
+    np.testing.assert_allclose(advantages, expected - values, rtol=1e-5, atol=1e-6)
+    if lag == 1:  # the state after the current iteration would give another bootstrap: not used
+        assert not np.allclose(t.observation(), successor)
+
+
+@pytest.mark.parametrize("lag", [0, 1])
+def test_teacher_does_not_bootstrap_across_an_episode_boundary(lag):
+    g = 0.9
+    cfg = TeacherConfig(
+        n_steps=2, gamma=g, gae_lambda=1.0, reward="success_rate", reward_scale=1.0, reward_lag=lag, episode_length=2
+    )
+    rewards = [0.2, 0.7, 0.4, 0.9, 0.3]
+    _, _, updates = _captured_updates(cfg, rewards)
+    returns = updates[0][0]
+    # the first update holds one whole teacher episode of 2 transitions: no bootstrap at its end
+    r = rewards[lag : lag + 2]
+    np.testing.assert_allclose(returns, [r[0] + g * r[1], r[1]], rtol=1e-5)
