@@ -93,7 +93,7 @@ class StraightAtGoalController:
 
     def act(self, obs: np.ndarray, views: Sequence[Any] | None = None) -> np.ndarray:
         obs = np.atleast_2d(obs)
-        k = self.cfg.patch_shape[0] * self.cfg.patch_shape[1]  # the goal (x, y) follows the elevation patch
+        k = self.cfg.n_patch  # the goal (x, y) follows the elevation patches
         bearing = np.arctan2(obs[:, k + 1], obs[:, k])
         actions = np.empty((obs.shape[0], 2), dtype=np.float32)
         actions[:, 0] = np.clip(bearing / self.cfg.max_steer, -1.0, 1.0)

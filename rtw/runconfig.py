@@ -56,6 +56,9 @@ class StudentConfig:
     statistics are saved in the checkpoint and applied, frozen, in evaluation."""
     vec: str = "dummy"
     """``"dummy"`` (one process) or ``"subproc"`` (one process per env; PyBullet tasks only)."""
+    clip_reward: float = 10.0
+    """``VecNormalize``'s bound on the normalised reward (SB3's default 10); with a +1000 goal bonus
+    the default clips the goal step (off-road: ~390 raw of the 1000 reach the student)."""
 
     def __post_init__(self) -> None:
         for name in ("n_steps", "batch_size", "n_epochs", "n_envs"):
@@ -70,6 +73,8 @@ class StudentConfig:
             )
         if self.vec not in ("dummy", "subproc"):
             raise ValueError(f"student vec must be 'dummy' or 'subproc', got {self.vec!r}")
+        if not self.clip_reward > 0:
+            raise ValueError(f"student clip_reward must be > 0, got {self.clip_reward}")
 
 
 @dataclass

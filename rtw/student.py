@@ -34,6 +34,7 @@ def make_student_env(cfg: RunConfig) -> tuple[VecEnv, RewardWeighting, VecEnv]:
             norm_obs=cfg.student.normalize_obs,
             norm_reward=cfg.student.normalize_reward,
             gamma=cfg.student.gamma,
+            clip_reward=cfg.student.clip_reward,
         )
     return outer, weighting, raw
 

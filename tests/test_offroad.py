@@ -89,6 +89,92 @@ def test_rollover_on_a_steep_side_slope(env):
     assert infos[0]["reward_tilt"] == pytest.approx(-0.05)
 
 
+def _ridge_between_the_wheels(height: float) -> Terrain:
+    """Flat ground with a 1 cm wide ridge on the car's centre line at x = 0.85-1.15 m: the wheels
+    (inner edges at y = ±0.0775 m) straddle it, so only the body can touch it."""
+    return Terrain.from_function(
+        lambda x, y: height * ((np.abs(x - 1.0) < 0.15) & (np.abs(y) < 0.004)),
+        8.0,
+        0.01,
+        start_xy=(-1.0, 0.0),
+        start_yaw=0.0,
+        goal_xy=(3.5, 0.0),
+    )
+
+
+@pytest.mark.parametrize("body_collision", [False, True])
+def test_the_body_collides_with_a_rock_under_it(body_collision):
+    """A ridge 10 cm tall: above the chassis' ~2 cm clearance, below the sensor boxes (12.5 cm)."""
+    e = OffroadEnv(OffroadConfig(body_collision=body_collision, stuck_time_s=2.0))
+    obs, _ = e.reset(options={"terrain": _ridge_between_the_wheels(0.10)})
+    touched, xs = False, []
+    for _ in range(50):
+        obs, _, term, trunc, info = e.step(np.array([0.0, 2 * 1.0 / CFG.v_max - 1]))  # 1 m/s straight
+        touched |= bool(p.getContactPoints(e._car, e._hf_body, linkIndexA=0, physicsClientId=e._cid))
+        xs.append(e._pos[0])
+        if term or trunc:
+            break
+    e.close()
+    if body_collision:  # chassis (link 0) in contact, the car stops in front of the ridge and is stuck
+        assert touched and info["metrics"]["stuck"] == 1
+        assert max(xs) < 0.85 - 0.365 + 0.05  # rear axle + chassis front overhang, within the margin
+    else:  # the body passes through: the car drives on over the ridge
+        assert not touched and max(xs) > 1.5
+    # the chassis link keeps the original car's mass and inertia (PyBullet would derive one from the box)
+    with_body = OffroadEnv(OffroadConfig(body_collision=True))
+    assert with_body._p.getDynamicsInfo(with_body._car, 0)[:3:2] == (0.1, (0.0, 0.0, 0.0))
+    with_body.close()
+
+
+@pytest.mark.parametrize("aux_per, scale", [("step", 1.0), ("second", 0.1)])
+def test_each_auxiliary_term_per_step_at_its_configured_magnitude(aux_per, scale):
+    """The paper's values, +1 · v / v_max, -0.5, -0.5, per control step (or per second × 0.1 s)."""
+    cfg = OffroadConfig(aux_per=aux_per, stuck_time_s=2.0)
+    e = OffroadEnv(cfg)
+    flat = Terrain.from_function(lambda x, y: 0 * x, 16.0, 0.2, start_xy=(-3, 0), start_yaw=0.0, goal_xy=(6, 0))
+    obs, _ = e.reset(options={"terrain": flat})
+    for _ in range(15):  # 4 m/s straight at the goal
+        obs, _, _, _, info = e.step(np.array([0.0, 1.0]))
+    speed = float(np.clip(e._speed, 0, cfg.v_max))
+    assert info["reward_speed"] == pytest.approx(scale * speed / cfg.v_max) and speed > 3.0
+    assert info["reward_stall"] == 0 and info["reward_tilt"] == 0
+    wall = Terrain.from_function(
+        lambda x, y: 0.6 * ((x > 3) & (x < 4)), 16.0, 0.1, start_xy=(0, 0), start_yaw=0.0, goal_xy=(6, 0)
+    )
+    obs, _ = e.reset(options={"terrain": wall})
+    infos, _, _, _ = drive(e, obs, lambda o: np.array([0.0, 0.0]))
+    assert infos[-1]["reward_stall"] == pytest.approx(-0.5 * scale)
+    side = Terrain.from_function(
+        lambda x, y: np.tan(np.deg2rad(55)) * np.clip(y, -1.5, 1.5), 12.0, 0.1, start_xy=(0, 0), goal_xy=(5, 0)
+    )
+    e.reset(options={"terrain": side})
+    _, _, _, _, info = e.step(np.array([0.0, -1.0]))
+    assert info["reward_tilt"] == pytest.approx(-0.5 * scale)
+    e.close()
+
+
+def test_far_patch_and_body_rates_extend_the_observation():
+    cfg = OffroadConfig(far_patch_forward_m=(4.5, 8.0), obs_body_rates=True)
+    assert cfg.n_patch == 21 * 21 + 8 * 15 and cfg.obs_dim == cfg.n_patch + 12
+    e = OffroadEnv(cfg)
+    hill = Terrain.from_function(
+        lambda x, y: 0.5 * (x > 6.0), 20.0, 0.1, start_xy=(0, 0), start_yaw=0.0, goal_xy=(8, 0)
+    )
+    obs, _ = e.reset(options={"terrain": hill})
+    assert obs.shape == (cfg.obs_dim,) and e.observation_space.contains(obs)
+    near, far = obs[: 21 * 21], obs[21 * 21 : cfg.n_patch].reshape(8, 15)
+    assert np.all(np.abs(near) < 0.06)  # the step at 6 m is beyond the near patch (4 m)
+    assert np.all(far[-3:] > 0.4) and np.all(np.abs(far[0]) < 0.06)  # ... and seen by the far one
+    from rtw.controllers import StraightAtGoalController
+
+    drive_at_goal = StraightAtGoalController(2.0, cfg)
+    for _ in range(10):
+        obs, *_ = e.step(drive_at_goal.act(obs)[0])
+    rates, lateral_vertical = obs[-5:-2], obs[-2:]
+    assert np.all(np.abs(rates) < 1.0) and np.all(np.abs(lateral_vertical) < 0.1)  # flat and straight
+    e.close()
+
+
 def test_pybullet_ground_matches_the_numpy_terrain():
     env = OffroadEnv()
     for index in (0, 1):  # the second one replaces the heightfield data in place

@@ -45,8 +45,10 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import hashlib
 import os
 import sys
+import tempfile
 from collections import OrderedDict
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -88,6 +90,36 @@ WHEELS = ("left_rear_wheel_joint", "right_rear_wheel_joint", "left_front_wheel_j
 STEERING = ("left_steering_hinge_joint", "right_steering_hinge_joint")
 """Joint names of the racecar URDF (their indices depend on ``merge_fixed_links``)."""
 WHEEL_RADIUS = 0.05
+CHASSIS_BOX = ((0.1625, 0.0, 0.0), (0.405, 0.20, 0.06))
+"""Collision box of the chassis link (centre and size, metres, chassis frame): the bounds of
+``racecar/meshes/chassis.STL`` (x -0.04 to 0.365, y ±0.10, z ±0.03); the chassis frame is at the
+wheel axles (5 cm above flat ground), so the box's underside is ~2 cm above it."""
+
+
+def racecar_urdf(body_collision: bool) -> str:
+    """Path of the racecar URDF: ``pybullet_data``'s, or a copy whose chassis link has a collision
+    box (:data:`CHASSIS_BOX`) and whose mesh paths are absolute, written once per machine."""
+    src = os.path.join(pybullet_data.getDataPath(), "racecar", "racecar.urdf")
+    if not body_collision:
+        return "racecar/racecar.urdf"
+    with open(src) as fh:
+        text = fh.read()
+    (cx, cy, cz), (sx, sy, sz) = CHASSIS_BOX
+    box = (
+        f'    <collision>\n      <origin rpy="0 0 0" xyz="{cx} {cy} {cz}"/>\n'
+        f'      <geometry>\n        <box size="{sx} {sy} {sz}"/>\n      </geometry>\n    </collision>\n'
+    )
+    visual_end = text.index("</visual>", text.index('<link name="chassis">')) + len("</visual>\n")
+    text = text[:visual_end] + box + text[visual_end:]
+    text = text.replace('filename="meshes/', f'filename="{os.path.dirname(src)}/meshes/')
+    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
+    path = os.path.join(tempfile.gettempdir(), f"rtw-racecar-body-{digest}.urdf")
+    if not os.path.exists(path):
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    return path
 
 
 @dataclass(frozen=True)
@@ -177,8 +209,9 @@ class OffroadEnv(gym.Env):
         self.instance = -1
 
         c = self.cfg
-        n = c.patch_shape[0] * c.patch_shape[1]
-        low = np.concatenate([np.full(n, -c.patch_clip_m), [-4, -4, -np.pi, -np.pi, -1, -1, -1]]).astype(np.float32)
+        rates = [-10, -10, -10, -1, -1] if c.obs_body_rates else []
+        low = [np.full(c.n_patch, -c.patch_clip_m), [-4, -4, -np.pi, -np.pi, -1, -1, -1], rates]
+        low = np.concatenate(low).astype(np.float32)
         self.observation_space = gym.spaces.Box(low, -low, dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
@@ -195,16 +228,24 @@ class OffroadEnv(gym.Env):
         self._cache: OrderedDict[int, tuple[Terrain, list[float]]] = OrderedDict()  # least recent first
         # URDF_MERGE_FIXED_LINKS would save ~15 % of the physics time but drops the chassis' inertial
         # offset in pybullet 3.2 (centre of mass moves 14 cm back to the rear axle): not used.
-        self._car = self._p.loadURDF("racecar/racecar.urdf", [0, 0, 0.2], flags=p.URDF_USE_IMPLICIT_CYLINDER)
+        urdf = racecar_urdf(c.body_collision)
+        self._car = self._p.loadURDF(urdf, [0, 0, 0.2], flags=p.URDF_USE_IMPLICIT_CYLINDER)
         joints = {self._p.getJointInfo(self._car, j)[1].decode(): j for j in range(self._p.getNumJoints(self._car))}
+        if c.body_collision:  # PyBullet derives a link's inertia from its collision shapes: keep the original
+            chassis = next(j for j in joints.values() if self._p.getJointInfo(self._car, j)[12] == b"chassis")
+            self._p.changeDynamics(self._car, chassis, localInertiaDiagonal=[0.0, 0.0, 0.0])
         self.wheel_joints = [joints[name] for name in WHEELS]
         self.steering_joints = [joints[name] for name in STEERING]
-        u = np.linspace(c.patch_forward_m[0], c.patch_forward_m[1], c.patch_shape[0])[:, None]
-        v = np.linspace(c.patch_lateral_m[0], c.patch_lateral_m[1], c.patch_shape[1])[None, :]
-        self._patch_uv = (
-            np.append(np.broadcast_to(u, c.patch_shape).ravel(), 0.0),
-            np.append(np.broadcast_to(v, c.patch_shape).ravel(), 0.0),
-        )
+        grids = [(c.patch_forward_m, c.patch_lateral_m, c.patch_shape)]
+        if c.far_patch_forward_m is not None:
+            grids.append((c.far_patch_forward_m, c.far_patch_lateral_m, c.far_patch_shape))
+        us, vs = [], []
+        for fwd, lat, shape in grids:
+            u = np.linspace(fwd[0], fwd[1], shape[0])[:, None]
+            v = np.linspace(lat[0], lat[1], shape[1])[None, :]
+            us.append(np.broadcast_to(u, shape).ravel())
+            vs.append(np.broadcast_to(v, shape).ravel())
+        self._patch_uv = (np.concatenate([*us, [0.0]]), np.concatenate([*vs, [0.0]]))
         for j in self.wheel_joints:
             self._p.changeDynamics(
                 self._car,
@@ -348,9 +389,9 @@ class OffroadEnv(gym.Env):
         terms = {
             "goal": c.goal_bonus if reached else 0.0,
             "progress": c.progress_coef * progress,
-            "speed": c.speed_coef * float(np.clip(self._speed, 0.0, c.v_max)) / c.v_max * c.control_dt,
-            "stall": -c.stall_penalty * c.control_dt if progress < c.stall_speed_mps * c.control_dt else 0.0,
-            "tilt": -c.tilt_penalty * c.control_dt if tilted else 0.0,
+            "speed": c.speed_coef * float(np.clip(self._speed, 0.0, c.v_max)) / c.v_max * c.aux_scale,
+            "stall": -c.stall_penalty * c.aux_scale if progress < c.stall_speed_mps * c.control_dt else 0.0,
+            "tilt": -c.tilt_penalty * c.aux_scale if tilted else 0.0,
         }
         info: dict[str, Any] = {f"reward_{k}": float(v) for k, v in terms.items()}
         reward = float(sum(terms.values()))
@@ -403,12 +444,16 @@ class OffroadEnv(gym.Env):
     def _read_state(self) -> None:
         cid = self._cid
         pos, orn = p.getBasePositionAndOrientation(self._car, physicsClientId=cid)
-        lin, _ = p.getBaseVelocity(self._car, physicsClientId=cid)
-        m = p.getMatrixFromQuaternion(orn)  # row-major 3x3
+        lin, ang = p.getBaseVelocity(self._car, physicsClientId=cid)
+        m = p.getMatrixFromQuaternion(orn)  # row-major 3x3: its columns are the body axes in the world
         self._pos = pos
         self._roll, self._pitch, self._yaw = p.getEulerFromQuaternion(orn)
         self._speed = lin[0] * m[0] + lin[1] * m[3] + lin[2] * m[6]  # along body x
         self._up_z = m[8]
+        if self.cfg.obs_body_rates:
+            R = np.array(m).reshape(3, 3)
+            self._body_lin = R.T @ lin  # (forward, lateral, vertical) m/s
+            self._body_ang = R.T @ ang  # (roll, pitch, yaw) rate about the body axes, rad/s
 
     def _goal_dist(self) -> float:
         g = self.terrain.goal_xy
@@ -430,6 +475,9 @@ class OffroadEnv(gym.Env):
             np.clip(self._speed / c.v_max, -1, 1),
             *self._last_action,
         ]
+        if c.obs_body_rates:
+            tail.extend(np.clip(self._body_ang, -10.0, 10.0))
+            tail.extend(np.clip(self._body_lin[1:] / c.v_max, -1.0, 1.0))
         return np.concatenate([np.clip(patch.ravel(), -c.patch_clip_m, c.patch_clip_m), tail]).astype(np.float32)
 
     # ------------------------------------------------------------------ planner view and rendering

@@ -62,6 +62,11 @@ class OffroadConfig:
     rounds the triangle edges (without it the car bounces on them: 4 deg tilt noise at 4 m/s)."""
     settle_steps: int = 20
     """Physics steps at zero command after a reset, to let the car settle on its wheels."""
+    body_collision: bool = False
+    """Give the chassis a collision box (0.405 × 0.20 × 0.06 m, the chassis mesh's bounds; mass and
+    inertia unchanged), so the body hits rocks taller than its ~2 cm ground clearance (the box's
+    underside is 3 cm below the 5 cm wheel axles). Off: only the wheels and the two sensor boxes on
+    top (12.5 cm above the ground) collide, as in the rock-field quick runs."""
     # episode
     goal_radius_m: float = 1.0
     """The goal is reached within this distance of the rear axle."""
@@ -74,18 +79,22 @@ class OffroadConfig:
     stuck_progress_m: float = 0.5
     """See ``stuck_time_s``."""
     # reward
+    aux_per: str = "second"
+    """How the speed, stall and tilt terms are paid: ``"step"``, the paper's listed values on every
+    control step (+1 · v / v_max, -0.5, -0.5), or ``"second"``, those values per second of driving
+    (× ``control_dt`` on each step: 10× smaller at 10 Hz; the rock-field quick runs)."""
     goal_bonus: float = 1000.0
     """Primary term on the goal step."""
     progress_coef: float = 5.0
     """Reward per metre gained towards the goal."""
     speed_coef: float = 1.0
-    """Reward per second at ``v_max`` (scaled by speed / v_max)."""
+    """Reward per step (or second, ``aux_per``) at ``v_max`` (scaled by speed / v_max)."""
     stall_penalty: float = 0.5
-    """Penalty per second while not progressing (reported negative)."""
+    """Penalty per step (or second) while not progressing (reported negative)."""
     stall_speed_mps: float = 0.3
     """Progress rate below which the stall term fires."""
     tilt_penalty: float = 0.5
-    """Penalty per second while tilted beyond ``tilt_threshold_deg`` (reported negative)."""
+    """Penalty per step (or second) while tilted beyond ``tilt_threshold_deg`` (reported negative)."""
     tilt_threshold_deg: float = 35.0
     """Roll/pitch threshold of the tilt term."""
     # observation
@@ -97,6 +106,16 @@ class OffroadConfig:
     """Patch points (forward, lateral): 0.25 m apart by default, finer than the smallest boulder."""
     patch_clip_m: float = 2.0
     """Relative heights are clipped to ± this."""
+    far_patch_forward_m: tuple[float, float] | None = None
+    """Range ahead of the rear axle of a second, coarser elevation patch (e.g. ``(4.5, 8.0)``) whose
+    points follow the first patch's in the observation; ``None``: no far patch."""
+    far_patch_lateral_m: tuple[float, float] = (-3.5, 3.5)
+    """Lateral range of the far patch."""
+    far_patch_shape: tuple[int, int] = (8, 15)
+    """Far patch points (forward, lateral): 0.5 m apart by default."""
+    obs_body_rates: bool = False
+    """Append the body-frame angular rates (roll, pitch, yaw rate; rad/s, clipped to ±10) and the
+    lateral and vertical body velocities (/ ``v_max``, clipped to ±1) to the observation."""
     goal_scale_m: float = 10.0
     """The goal in the vehicle frame is divided by this (and clipped to ±4)."""
     render_size: int = 256
@@ -117,6 +136,8 @@ class OffroadConfig:
             raise ValueError(
                 f"terrain_repeats and terrain_cache must be >= 1, got {self.terrain_repeats}, {self.terrain_cache}"
             )
+        if self.aux_per not in ("step", "second"):
+            raise ValueError(f"OffroadConfig.aux_per must be 'step' or 'second', got {self.aux_per!r}")
         self.terrain_config()
 
     @property
@@ -125,8 +146,21 @@ class OffroadConfig:
         return int(round(self.control_dt * self.physics_hz))
 
     @property
+    def n_patch(self) -> int:
+        """Elevation points at the head of the observation (near patch, then far patch)."""
+        n = self.patch_shape[0] * self.patch_shape[1]
+        if self.far_patch_forward_m is not None:
+            n += self.far_patch_shape[0] * self.far_patch_shape[1]
+        return n
+
+    @property
+    def aux_scale(self) -> float:
+        """Factor on the paper's speed, stall and tilt values per control step (``aux_per``)."""
+        return 1.0 if self.aux_per == "step" else self.control_dt
+
+    @property
     def obs_dim(self) -> int:
-        return self.patch_shape[0] * self.patch_shape[1] + 7
+        return self.n_patch + 7 + (5 if self.obs_body_rates else 0)
 
     def terrain_config(self) -> TerrainConfig:
         """The terrain generator's configuration of this task."""
@@ -139,7 +173,15 @@ class OffroadConfig:
     def from_overrides(cls, base: OffroadConfig | None = None, **overrides: Any) -> OffroadConfig:
         """``base`` (default config) with fields replaced; unknown names raise ``TypeError``."""
         check_fields(cls, overrides)
-        for k in ("goal_distance_m", "patch_forward_m", "patch_lateral_m", "patch_shape"):
+        for k in (
+            "goal_distance_m",
+            "patch_forward_m",
+            "patch_lateral_m",
+            "patch_shape",
+            "far_patch_forward_m",
+            "far_patch_lateral_m",
+            "far_patch_shape",
+        ):
             if overrides.get(k) is not None:
                 overrides[k] = tuple(overrides[k])
         return replace(base or cls(), **overrides)
