@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import sys
 from pathlib import Path
@@ -201,17 +199,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def _print_json(obj: Any, indent: int | None = None) -> None:
     """Print ``obj`` as strict JSON: NaN and infinities (undefined values) become ``null``."""
+    from rtw.runfiles import strict_json
 
-    def defined(x: Any) -> Any:
-        if isinstance(x, float) and not math.isfinite(x):
-            return None
-        if isinstance(x, dict):
-            return {k: defined(v) for k, v in x.items()}
-        if isinstance(x, list | tuple):
-            return [defined(v) for v in x]
-        return x
-
-    print(json.dumps(defined(obj), indent=indent, allow_nan=False))
+    print(strict_json(obj, indent=indent))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,7 +7,6 @@ Run folders live at ``<out>/<profile>/<task>/<method>/seed<k>/``. The names of :
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 import traceback
@@ -157,14 +156,9 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
         "method": job.method,
         "seed": job.seed,
         "success_rate": s["success_rate"],
-        "time_s": _defined(s.get("time_s")),  # None (JSON null) when no episode succeeded
+        "time_s": s.get("time_s"),  # NaN when no episode succeeded: JSON null once written or printed
         "wall_s": wall_s,
     }
-
-
-def _defined(x: Any) -> Any:
-    """``x``, or ``None`` for a NaN or infinite float (undefined: JSON has no NaN)."""
-    return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
 def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[str, Any]:

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from rtw.runfiles import portable_argv
+from rtw.runfiles import portable_argv, write_json
 
 RUN_FILES = ("config.json", "progress.csv", "eval.json", "provenance.json")
 
@@ -267,7 +267,7 @@ def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Pa
         if prov.exists():  # committed data must not carry this machine's paths
             info = json.loads(prov.read_text())
             info["argv"] = portable_argv(info.get("argv", []))
-            prov.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n")
+            write_json(prov, info)
         if (folder / "checkpoint.pt").exists() and folder.name in {f"seed{s}" for s in SHIPPED_SEEDS}:
             from rtw.policies import export_student
 

@@ -7,6 +7,7 @@ checkpoint, the one binary file, is :mod:`rtw.checkpoints`.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import subprocess
@@ -36,21 +37,35 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def write_json(path: Path, obj: Any) -> None:
-    """``obj`` as indented JSON with sorted keys (NumPy scalars and arrays as numbers and lists), atomically."""
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
+    """``obj`` as strict, indented JSON with sorted keys, atomically (see :func:`strict_json`)."""
+    atomic_write_text(path, strict_json(obj, indent=2, sort_keys=True) + "\n")
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+def strict_json(obj: Any, indent: int | None = None, sort_keys: bool = False) -> str:
+    """``obj`` as strict JSON: NumPy scalars and arrays as numbers and lists, NaN and infinities
+    (undefined values: a mean over no episodes) as ``null``, which every JSON parser accepts."""
+    return json.dumps(_defined(obj), indent=indent, sort_keys=sort_keys, allow_nan=False)
+
+
+def _defined(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        x = x.tolist()
+    elif isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _defined(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_defined(v) for v in x]
+    if x is None or isinstance(x, str | int | bool):
+        return x
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
 def config_as_saved(cfg: RunConfig) -> dict[str, Any]:
     """``cfg`` as ``config.json`` holds it (JSON types), for comparing with a saved run."""
-    return json.loads(json.dumps(cfg.to_dict(), default=_json_default))
+    return json.loads(strict_json(cfg.to_dict()))
 
 
 def read_config(run_dir: str | Path) -> RunConfig:

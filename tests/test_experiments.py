@@ -461,3 +461,31 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
     assert "leaving out 1 proxy runs whose students are committed" in lines[1]
     with pytest.raises(ValueError, match="skip_committed needs the data folder"):
         sweep("smoke", out, only=jobs, data=None, skip_committed=True)
+
+
+def test_every_committed_json_file_is_strict_json():
+    """NaN, Infinity and -Infinity are not JSON: strict parsers (JavaScript's JSON.parse) refuse them."""
+    import json
+    from pathlib import Path
+
+    def refuse(constant: str) -> None:
+        raise ValueError(constant)
+
+    files = sorted((Path(__file__).parent.parent / "data").rglob("*.json"))
+    assert len(files) > 100
+    for path in files:
+        try:
+            json.loads(path.read_text(), parse_constant=refuse)
+        except ValueError as err:
+            raise AssertionError(f"{path} holds {err}") from None
+
+
+def test_write_json_turns_undefined_numbers_into_null(tmp_path):
+    import json
+
+    import numpy as np
+
+    from rtw.runfiles import write_json
+
+    write_json(tmp_path / "x.json", {"a": float("nan"), "b": [np.float32(np.inf), np.int64(3)], "c": np.array([1.5])})
+    assert json.loads((tmp_path / "x.json").read_text()) == {"a": None, "b": [None, 3], "c": [1.5]}
