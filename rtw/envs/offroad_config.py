@@ -108,7 +108,8 @@ class OffroadConfig:
     """Relative heights are clipped to ± this."""
     far_patch_forward_m: tuple[float, float] | None = None
     """Range ahead of the rear axle of a second, coarser elevation patch (e.g. ``(4.5, 8.0)``) whose
-    points follow the first patch's in the observation; ``None``: no far patch."""
+    points follow the first patch's in the observation; ``None`` (or an empty list in a profile,
+    which TOML needs to unset it): no far patch."""
     far_patch_lateral_m: tuple[float, float] = (-3.5, 3.5)
     """Lateral range of the far patch."""
     far_patch_shape: tuple[int, int] = (8, 15)
@@ -184,4 +185,6 @@ class OffroadConfig:
         ):
             if overrides.get(k) is not None:
                 overrides[k] = tuple(overrides[k])
+        if overrides.get("far_patch_forward_m") == ():
+            overrides["far_patch_forward_m"] = None
         return replace(base or cls(), **overrides)
