@@ -191,6 +191,46 @@ def _parser() -> argparse.ArgumentParser:
     out_option(c)
     c.add_argument("--data", default="data", help="folder of committed results (written: <data>/<profile>/...)")
 
+    v = command(
+        "video",
+        "watch a policy: one episode of a student or of MPPI as a GIF (navigation from above with the lidar, "
+        "off-road from a chase camera); prints what it wrote as JSON",
+    )
+    v.add_argument(
+        "run",
+        help="a run folder (config.json, checkpoint.pt), a shipped student folder (policy.zip, config.json), an "
+        "SB3 .zip (with --task), or 'mppi' (the MPPI planner, with --task)",
+    )
+    v.add_argument("--out", required=True, help="the .gif to write, required (its folder must exist)")
+    v.add_argument(
+        "--task", choices=["nav", "offroad"], help="task of the student (default: its config.json); needed for mppi"
+    )
+    v.add_argument(
+        "--instance",
+        type=_int_at_least(0),
+        default=0,
+        help="held-out map (nav, 0-99) or terrain (offroad) to play; with --grids, which grid of the file",
+    )
+    v.add_argument(
+        "--grids",
+        help="navigation: a .npy occupancy grid (0 free, 1 occupied; or a stack) or a .npz, as for rtw evaluate "
+        "(default: the held-out maps)",
+    )
+    v.add_argument("--cell-size", type=float, default=0.15, help="size of a grid cell (m), with --grids")
+    v.add_argument("--transpose", action="store_true", help="with --grids: rows, not columns, are the travel direction")
+    v.add_argument("--size", type=_int_at_least(16), default=256, help="frame width (pixels; nav: the longer side)")
+    v.add_argument(
+        "--fps", type=float, default=10.0, help="frames per second of the GIF (10 with --every 1: real time)"
+    )
+    v.add_argument("--every", type=_int_at_least(1), default=1, help="keep one frame per this many control steps")
+    v.add_argument(
+        "--seconds",
+        type=float,
+        metavar="S",
+        help="stop after this much simulated time (s) (default: the whole episode)",
+    )
+    v.add_argument("--seed", type=_int_at_least(0), default=0, help="sampling seed of mppi")
+
     f = command("figures", "regenerate every table and figure from data/ (no training)")
     f.add_argument("--data", default="data", help="folder of committed results to read")
     f.add_argument("--figures", default="figures", help="folder the tables and plots are written to")
@@ -316,6 +356,25 @@ def _dispatch(args: argparse.Namespace) -> int:
             written += collect(args.out, stem, args.data)
         write_data_readme(args.data)
         print(f"collected {len(written)} files into {args.data}/")
+        return 0
+    if args.command == "video":
+        from rtw.video import make_video
+
+        made = make_video(
+            args.run,
+            args.out,
+            task=args.task,
+            instance=args.instance,
+            grids=args.grids,
+            cell_size=args.cell_size,
+            transpose=args.transpose,
+            size=args.size,
+            fps=args.fps,
+            every=args.every,
+            max_seconds=args.seconds,
+            seed=args.seed,
+        )
+        _print_json(made, indent=2)
         return 0
     if args.command == "figures":
         from rtw.report import make_all

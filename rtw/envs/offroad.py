@@ -257,6 +257,7 @@ class OffroadEnv(gym.Env):
         self._closed = False
         self._last_action = np.zeros(2)
         self._trail: list[tuple[float, float]] = []
+        self._goal_marker: tuple[int, int] | None = None  # visual-only bodies, made by render_chase
 
     # ------------------------------------------------------------------ terrain
     def _pick_instance(self) -> int:
@@ -532,6 +533,55 @@ class OffroadEnv(gym.Env):
         disc(*t.goal_xy, max(2, int(self.cfg.goal_radius_m / (t.x_max - t.x_min) * S)), (0.1, 0.8, 0.1))
         disc(self._pos[0], self._pos[1], 3, (0.9, 0.1, 0.1))
         return (img * 255).astype(np.uint8)
+
+    def render_chase(
+        self,
+        width: int = 256,
+        height: int = 192,
+        yaw: float | None = None,
+        distance_m: float = 2.2,
+        height_m: float = 1.2,
+        fov_deg: float = 60.0,
+    ) -> np.ndarray:
+        """Chase-camera image ``(height, width, 3) uint8``: PyBullet's TinyRenderer (no screen or GPU
+        needed) from ``distance_m`` behind and ``height_m`` above the car, looking at a point 1 m ahead of
+        it; terrain in earth tones, the goal as a green disc of ``goal_radius_m`` with a post.
+
+        :param yaw: heading of the camera (rad, world frame); the car's heading when ``None`` (pass a
+            smoothed heading for a steadier picture).
+        :param fov_deg: vertical field of view (degrees).
+
+        The first call adds a visual-only goal marker (no collision shape: the physics are unchanged).
+        """
+        if self.terrain is None:
+            raise RuntimeError(f"offroad env {self.env_index}: call reset() before render_chase()")
+        if width < 1 or height < 1:
+            raise ValueError(f"render_chase: width and height must be >= 1 pixel, got {width} x {height}")
+        pc, t = self._p, self.terrain
+        pc.changeVisualShape(self._hf_body, -1, rgbaColor=[0.72, 0.60, 0.44, 1.0])
+        gx, gy = t.goal_xy
+        gz = float(t.height(gx, gy)) + self.cfg.terrain_margin_m
+        if self._goal_marker is None:
+            r = self.cfg.goal_radius_m
+            disc = pc.createVisualShape(p.GEOM_CYLINDER, radius=r, length=0.04, rgbaColor=[0.15, 0.75, 0.2, 0.6])
+            post = pc.createVisualShape(p.GEOM_CYLINDER, radius=0.03, length=1.0, rgbaColor=[0.1, 0.6, 0.15, 1.0])
+            self._goal_marker = (
+                pc.createMultiBody(0, -1, disc, basePosition=[gx, gy, gz]),
+                pc.createMultiBody(0, -1, post, basePosition=[gx, gy, gz + 0.5]),
+            )
+        pc.resetBasePositionAndOrientation(self._goal_marker[0], [gx, gy, gz], [0, 0, 0, 1])
+        pc.resetBasePositionAndOrientation(self._goal_marker[1], [gx, gy, gz + 0.5], [0, 0, 0, 1])
+        x, y, z = self._pos
+        heading = self._yaw if yaw is None else float(yaw)
+        c, s = np.cos(heading), np.sin(heading)
+        eye = [x - distance_m * c, y - distance_m * s, z + height_m]
+        target = [x + 1.0 * c, y + 1.0 * s, z + 0.1]
+        view = pc.computeViewMatrix(eye, target, [0.0, 0.0, 1.0])
+        proj = pc.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 40.0)
+        _, _, rgba, _, _ = pc.getCameraImage(
+            width, height, view, proj, lightDirection=[-1.0, -1.0, 2.0], renderer=p.ER_TINY_RENDERER
+        )
+        return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[..., :3].copy()
 
     def render(self) -> np.ndarray:
         return self.render_rgb()
