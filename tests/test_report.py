@@ -320,6 +320,7 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
     from itertools import product
 
     from rtw.report import landscape
+    from rtw.report.resultset import folders_label
 
     data = tmp_path / "data"
 
@@ -357,6 +358,27 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
     assert "next (1, 1, 0) at 81.0 % (their CIs overlap)" in note
     one_seed = landscape.landscape_table(runs[runs["seed"] == 0])  # no CIs: nothing said of their overlap
     assert "next (1, 1, 0) at 80.0 %." in landscape.landscape_note(one_seed, effects.iloc[:0], rtw_w)
+    # the footer names the result sets drawn from, not the base profile alone
+    label = folders_label(data, landscape.source_folders(data, runs, [0, 1, 2]))
+    assert label.startswith("data/nav_landscape_c0_p0_s1 (nav er), ") and "nav_landscape_c1_p1_s0 (nav er)" in label
+    assert "data/quick (nav er, half, primary_only, rtw); seeds 0, 1, 2; no provenance.json" in label
+    # bars from 0; the legend, above the panel, names the colours and RTW's final weights, and covers no bar
+    fig = landscape.plot_landscape(table, landscape.factorial_effects(runs), rtw_w, pd.Series([0.7, 0.8, 0.75]))
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    assert ax.get_ylim() == (0.0, 100.0)
+    legend = ax.get_legend()
+    texts = " ".join(t.get_text() for t in legend.get_texts())
+    for name in (
+        "ER (expert's weights)",
+        "Half",
+        "primary only",
+        "other corners",
+        "final weights (mean): (0.9, 0.1, 0.3)",
+    ):
+        assert name in texts, name
+    assert legend.get_window_extent().y0 >= ax.get_window_extent().y1
+    assert not [t for t in ax.texts if "weights" in t.get_text()]  # nothing written over the bars
 
 
 def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
@@ -383,3 +405,42 @@ def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
     np.testing.assert_allclose(line.get_ydata(), [0.5, 0.1])
     (success,) = [ln for ln in fig.axes[1].get_lines() if ln.get_linewidth() > 1.5]  # the teacher's reward
     np.testing.assert_allclose(success.get_ydata(), [0.2, 0.0])
+
+
+def test_misspecified_figure_smooths_the_weights_and_keeps_its_legend_off_them(tmp_path: Path) -> None:
+    from rtw.report import misspecified
+
+    data = tmp_path / "data"
+    rng = np.random.default_rng(0)
+    for profile in ("nav_misspecified", "quick"):
+        for seed in range(2):
+            folder = data / profile / "nav" / "rtw" / f"seed{seed}"
+            folder.mkdir(parents=True)
+            n = 300
+            w = np.clip(0.5 + 0.4 * rng.standard_normal(n), 0, 1)  # the teacher's jittery samples
+            progress = {"iteration": range(n), "timesteps": 1000 * np.arange(1, n + 1), "w_safety": w}
+            pd.DataFrame(progress | {"success_rate": np.linspace(0, 0.8, n)}).to_csv(
+                folder / "progress.csv", index=False
+            )
+    fig = misspecified.plot_wrong_term_weight(data)
+    bold = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() > 1.5]
+    faint = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() < 1.0]
+    assert len(bold) == 2 and len(faint) == 4
+    for line in bold:  # the mean over seeds, as a running mean over 1/30 of training: far steadier than a seed
+        assert np.std(line.get_ydata()) < 0.3 * np.std(faint[0].get_ydata())
+    assert fig.axes[0].get_legend() is None and fig.axes[1].get_legend() is not None
+
+
+def test_fig3_legend_sits_below_the_axis_labels(made: tuple[Path, Path, list[Path]]) -> None:
+    data, _, _ = made
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from rtw.report.plots import plot_learning_curves
+
+    fig = plot_learning_curves(report.load(data))
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    (legend,) = fig.legends
+    renderer = canvas.get_renderer()
+    lowest = min(ax.get_tightbbox(renderer).y0 for ax in fig.axes)
+    assert legend.get_window_extent(renderer).y1 < lowest

@@ -17,7 +17,7 @@ from rtw.report.format import fmt, markdown_table, write_table
 from rtw.report.offroad import write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, METHOD_ORDER, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
-from rtw.report.resultset import ResultSet, load, profiles_in, provenance_text
+from rtw.report.resultset import ResultSet, folders_label, load, profiles_in, provenance_text
 
 ARTEFACTS = {
     "table1_hyperparameters": "Table I: student and teacher hyperparameters of the `paper` profile vs the paper",
@@ -155,13 +155,12 @@ def make_all(
         "`rtw/profiles/landscape/`. Final success on the 100 held-out maps, 95 % bootstrap CI over seeds.\n\n"
         + landscape.landscape_note(lt, eff, rtw_w)
     )
-    written += write_table(out, "weight_landscape", lt, land_disp, "Navigation weight landscape", label, land_note)
-    rtw_nav = (
-        rs.final[(rs.final["task"] == "nav") & (rs.final["method"] == "rtw")]["success_rate"]
-        if len(rs.final)
-        else pd.Series(dtype=float)
-    )
-    written += save_figure(landscape.plot_landscape(lt, eff, rtw_w, rtw_nav), out, "weight_landscape", label)
+    rtw_final = rs.final[(rs.final["task"] == "nav") & (rs.final["method"] == "rtw")] if len(rs.final) else rs.final
+    rtw_nav = rtw_final["success_rate"] if len(rtw_final) else pd.Series(dtype=float)
+    rtw_seeds = [*(rtw_final["seed"] if len(rtw_final) else []), *(rtw_w["seed"] if len(rtw_w) else [])]
+    land_label = folders_label(data_dir, landscape.source_folders(data_dir, runs, rtw_seeds, rs.profile))
+    written += write_table(out, "weight_landscape", lt, land_disp, "Navigation weight landscape", land_label, land_note)
+    written += save_figure(landscape.plot_landscape(lt, eff, rtw_w, rtw_nav), out, "weight_landscape", land_label)
 
     mt = misspecified.misspecified_table(data_dir, rs.profile)
     mt_note = (
@@ -172,10 +171,12 @@ def make_all(
     if not (Path(data_dir) / misspecified.PROFILE).exists():
         mt_note += f"- **no runs with the mis-specified expert yet** (expected under data/{misspecified.PROFILE}/)\n\n"
     mt_disp = misspecified.misspecified_display(mt) if len(mt) else pd.DataFrame()
+    mis_label = folders_label(data_dir, misspecified.source_folders(data_dir, mt)) if len(mt) else label
     written += write_table(
-        out, "misspecified_expert", mt, mt_disp, "A mis-specified expert (navigation)", label, mt_note
+        out, "misspecified_expert", mt, mt_disp, "A mis-specified expert (navigation)", mis_label, mt_note
     )
-    written += save_figure(misspecified.plot_wrong_term_weight(data_dir, rs.profile), out, "misspecified_expert", label)
+    mis_fig = misspecified.plot_wrong_term_weight(data_dir, rs.profile)
+    written += save_figure(mis_fig, out, "misspecified_expert", mis_label)
     written += save_figure(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += save_figure(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
 

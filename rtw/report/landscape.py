@@ -196,48 +196,70 @@ def landscape_note(table: pd.DataFrame, effects: pd.DataFrame, rtw_w: pd.DataFra
     return "\n".join(lines) + "\n\n"
 
 
+def source_folders(data_dir: str | Path, runs: pd.DataFrame, rtw_seeds: list[int], base: str = "quick") -> list[Path]:
+    """The run folders the landscape is drawn from: every fixed weighting's runs (``runs``, from
+    :func:`landscape_runs`) and the base profile's RTW runs of ``rtw_seeds``."""
+    root = Path(data_dir)
+    folders = [root / src / f"seed{int(seed)}" for src, seed in zip(runs["source"], runs["seed"], strict=True)]
+    return folders + [root / base / "nav" / "rtw" / f"seed{int(s)}" for s in sorted(set(rtw_seeds))]
+
+
+BAR_COLORS = {
+    "(1, 1, 1)": ("tab:blue", "(1, 1, 1): ER (expert's weights)"),
+    "(0.5, 0.5, 0.5)": ("tab:purple", "(0.5, 0.5, 0.5): Half"),
+    "(0, 0, 0)": ("tab:olive", "(0, 0, 0): primary only"),
+}
+"""Bar colour and legend entry of the landscape's named weightings; the other corners are grey."""
+OTHER_CORNERS = ("0.6", "other corners: ER, fixed weights")
+
+
 def plot_landscape(table: pd.DataFrame, effects: pd.DataFrame, rtw_w: pd.DataFrame, rtw_success: pd.Series) -> Figure:
-    """Left: success per fixed weighting (95 % CI), RTW's final success as a band, RTW's final weights
-    written under it. Right: the factorial's effects with 95 % CIs."""
-    fig = Figure(figsize=(11.5, 4.2))
-    ax, bx = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.6, 1]})
+    """Left: success per fixed weighting (bars from 0, 95 % CI, each bar's mean written in it), RTW's final
+    success as a line with its CI as a band; a legend above the panel names the bar colours and gives RTW's
+    final weights. Right: the factorial's effects with 95 % CIs."""
+    from matplotlib.patches import Patch
+
+    fig = Figure(figsize=(12.5, 5.0))
+    ax, bx = fig.subplots(1, 2, gridspec_kw={"width_ratios": [2, 1]})
+    handles: list = []
     if len(table):
         t = table.sort_values(["w_collision", "w_progress", "w_safety"], ignore_index=True)
         y = 100 * t["success_mean"].to_numpy(float)
         err = np.abs(100 * t[["ci_low", "ci_high"]].to_numpy(float).T - y)
-        colors = [
-            "tab:blue"
-            if w == "(1, 1, 1)"
-            else "tab:olive"
-            if w == "(0, 0, 0)"
-            else "tab:purple"
-            if "0.5" in w
-            else "0.55"
-            for w in t["weights"]
-        ]
-        ax.bar(range(len(t)), y, color=colors, yerr=np.nan_to_num(err), capsize=3)
+        colors = [BAR_COLORS.get(w, OTHER_CORNERS)[0] for w in t["weights"]]
+        ax.bar(range(len(t)), y, color=colors, yerr=np.nan_to_num(err), capsize=3, error_kw={"lw": 1.2})
+        for i, v in enumerate(y):
+            ax.text(i, 3, f"{v:.1f}", ha="center", va="bottom", fontsize=7, color="white", fontweight="bold")
         ax.set_xticks(
             range(len(t)), [f"{w}\n{n} seeds" for w, n in zip(t["weights"], t["n_seeds"], strict=True)], fontsize=7
         )
+        shown = set(t["weights"])
+        handles += [Patch(color=c, label=lab) for w, (c, lab) in BAR_COLORS.items() if w in shown]
+        if shown - set(BAR_COLORS):
+            handles.append(Patch(color=OTHER_CORNERS[0], label=OTHER_CORNERS[1]))
     if len(rtw_success):
         m = 100 * rtw_success.mean()
         lo, hi = mean_ci(100 * rtw_success.to_numpy(float))
         ax.axhspan(lo if np.isfinite(lo) else m, hi if np.isfinite(hi) else m, color="tab:red", alpha=0.15)
-        ax.axhline(m, color="tab:red", lw=1.2, label=f"RTW final success ({len(rtw_success)} seeds)")
-        ax.legend(loc="lower right", fontsize=7)
-    if len(rtw_w):
-        w = rtw_w[[f"w_{t}" for t in TERMS]].to_numpy(float).mean(0)
-        ax.text(
-            0.01,
-            0.02,
-            "RTW's final weights (mean): " + _weights_label(tuple(np.round(w, 2))),
-            transform=ax.transAxes,
+        label = f"RTW's final success, 95 % CI ({len(rtw_success)} seeds)"
+        if len(rtw_w):
+            w = rtw_w[[f"w_{t}" for t in TERMS]].to_numpy(float).mean(0)
+            label += "\nRTW's final weights (mean): " + _weights_label(tuple(float(f"{v:.2f}") for v in w))
+        handles.append(ax.axhline(m, color="tab:red", lw=1.2, label=label))
+    if handles:  # above the panel, outside the layout: it covers no bar and leaves the panels their width
+        legend = ax.legend(
+            handles=handles,
+            loc="lower center",
+            bbox_to_anchor=(0.5, 1.01),
+            ncol=3,
             fontsize=7,
+            frameon=False,
+            borderaxespad=0.0,
         )
+        legend.set_in_layout(False)
     ax.set_ylabel("held-out success (%)")
-    ax.set_title("Fixed weightings (collision, progress, safety)", fontsize=9)
-    lows = 100 * table["ci_low"].dropna() if len(table) else pd.Series(dtype=float)
-    ax.set_ylim(max(0.0, (lows.min() if len(lows) else 0.0) - 10), 100)
+    ax.set_xlabel("fixed weights (collision, progress, safety)", fontsize=8)
+    ax.set_ylim(0, 100)
     if len(effects):
         e = effects.iloc[::-1]
         x = 100 * e["effect_mean"].to_numpy(float)
@@ -252,5 +274,5 @@ def plot_landscape(table: pd.DataFrame, effects: pd.DataFrame, rtw_w: pd.DataFra
         )
         bx.set_axis_off()
     bx.set_title("2^3 factorial effects (95 % CI over seeds)", fontsize=9)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.tight_layout(rect=(0, 0.04, 1, 0.9))
     return fig

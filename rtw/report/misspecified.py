@@ -65,6 +65,16 @@ def misspecified_table(data_dir: str | Path, base: str = "quick") -> pd.DataFram
     return pd.DataFrame(rows)
 
 
+def source_folders(data_dir: str | Path, table: pd.DataFrame) -> list[Path]:
+    """The run folders of :func:`misspecified_table`'s rows (its figure draws the RTW ones among them)."""
+    root = Path(data_dir)
+    return [
+        root / profile / "nav" / method / f"seed{seed}"
+        for profile, method, seeds in zip(table["profile"], table["method"], table["seeds"], strict=True)
+        for seed in str(seeds).split()
+    ]
+
+
 def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(
         {
@@ -80,17 +90,23 @@ def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
     )
 
 
+SMOOTHING = 30
+"""The figure's bold lines are centred running means over 1/30 of the iterations (as Fig. 4's)."""
+
+
 def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
-    """RTW's weight on the safety term over training, with the wrong expert and with the correct one
-    (mean over seeds, each seed faint); below it, the student's training success (the fraction of its
-    episodes that reach the goal), whose goal reward is the teacher's reward."""
+    """RTW's weight on the safety term over training, with the wrong expert and with the correct one;
+    below it, the student's training success (the fraction of its episodes that reach the goal), whose
+    goal reward is the teacher's reward. Bold: the mean over seeds, smoothed by a centred running mean
+    over 1/:data:`SMOOTHING` of the iterations; faint: each seed, per iteration. The legend sits in the
+    lower panel's empty middle, off the curves."""
     root = Path(data_dir)
     fig = Figure(figsize=(6.5, 5.4))
     ax, ax_success = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     drawn = False
     for profile, color, label in (
         (PROFILE, "tab:red", "mis-specified safety (x10 per second)"),
-        (base, "0.4", "correct terms (quick)"),
+        (base, "0.3", "correct terms (quick)"),
     ):
         prog = results.progress_table(root, profile) if (root / profile).exists() else pd.DataFrame()
         col = f"w_{WRONG_TERM}"
@@ -101,14 +117,20 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
             continue
         for axis, column in ((ax, col), (ax_success, "success_rate")):
             for _, g in prog.groupby("seed"):
-                axis.plot(g["timesteps"] / 1e6, g[column], color=color, alpha=0.2, lw=0.7)
+                axis.plot(g["timesteps"] / 1e6, g[column], color=color, alpha=0.12, lw=0.5)
             mean = prog.groupby("timesteps")[column].mean()
+            window = max(1, len(mean) // SMOOTHING)
+            smooth = mean.rolling(window, center=True, min_periods=1).mean()
             axis.plot(
-                mean.index / 1e6, mean.to_numpy(), color=color, lw=1.8, label=f"{label}, {prog['seed'].nunique()} seeds"
+                mean.index / 1e6,
+                smooth.to_numpy(),
+                color=color,
+                lw=2.0,
+                label=f"{label}, {prog['seed'].nunique()} seeds",
             )
         drawn = True
     if drawn:
-        ax.legend(fontsize=7, loc="best")
+        ax_success.legend(fontsize=7, loc="center right", title="RTW's teacher, with:", title_fontsize=7)
     else:
         ax.text(0.5, 0.5, f"no RTW runs yet under data/{PROFILE}/", ha="center", va="center", transform=ax.transAxes)
     for axis in (ax, ax_success):
@@ -116,6 +138,10 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
     ax.set_ylabel(f"RTW weight on {WRONG_TERM}")
     ax_success.set_ylabel("student's training\nsuccess (teacher's reward)", fontsize=8)
     ax_success.set_xlabel("environment steps (M)")
-    ax.set_title("A wrong expert: does the teacher turn the wrong term down?", fontsize=9)
+    ax.set_title(
+        "A wrong expert: does the teacher turn the wrong term down?\n"
+        f"bold: mean over seeds, running mean over 1/{SMOOTHING} of training; faint: each seed",
+        fontsize=9,
+    )
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig

@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas), safe to import in notebooks
-from matplotlib.ticker import FuncFormatter
+from matplotlib.legend import Legend
+from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from rtw.report.paper import METHOD_COLORS, METHOD_LABELS, PAPER_TASKS, TASK_LABELS, THRESHOLDS
 from rtw.report.resultset import ResultSet
@@ -92,23 +93,42 @@ def save_figure(fig: Figure, out: Path, stem: str, label: str) -> list[Path]:
     return paths
 
 
-def _shared_legend(fig: Figure, axes: list[Axes]) -> None:
-    """One legend for the figure, below the panels (it covers no line), one entry per label."""
+def _shared_legend(fig: Figure, axes: list[Axes]) -> Legend | None:
+    """One legend for the figure, below the panels (it covers no line), one entry per label; returned so
+    that the layout can leave room for it."""
     entries: dict[str, object] = {}
     for ax in axes:
         for handle, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             entries.setdefault(lab, handle)
-    if entries:
-        ncol = min(len(entries), 4)
-        fig.legend(
-            list(entries.values()),
-            list(entries),
-            loc="lower center",
-            bbox_to_anchor=(0.5, 0.035),
-            ncol=ncol,
-            fontsize=9,
-            frameon=False,
-        )
+    if not entries:
+        return None
+    return fig.legend(
+        list(entries.values()),
+        list(entries),
+        loc="lower center",
+        bbox_to_anchor=(0.5, 0.03),
+        ncol=min(len(entries), 4),
+        fontsize=8.5,
+        frameon=False,
+        handlelength=2.6,
+        columnspacing=1.5,
+    )
+
+
+CURVE_STYLES: dict[str, tuple[object, float]] = {
+    "rtw": ("-", 2.4),
+    "er": ("-", 1.7),
+    "rr": ((0, (5, 1.5)), 1.3),
+    "schedule": ((0, (5, 1.5, 1, 1.5)), 1.3),
+    "half": ((0, (1, 1.2)), 1.6),
+    "primary_only": ((0, (6, 1.5, 1, 1.5, 1, 1.5)), 1.3),
+}
+"""Fig. 3's line style and width per trained method: RTW and ER (the paper's comparison) solid and bold,
+the others thinner and dashed so that seven curves on one panel can be told apart in print too."""
+KEY_METHODS = ("rtw", "er")
+"""Methods whose 95 % band Fig. 3 shades clearly; the others' bands are fainter."""
+ZOOM_FROM = 0.5
+"""Fig. 3's inset zooms on the curves after this fraction of training (where they crowd together)."""
 
 
 def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Figure:
@@ -122,7 +142,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
     """
     del hits
     tasks = _plot_tasks(rs)
-    fig = Figure(figsize=(4.8 * len(tasks), 4.6))
+    fig = Figure(figsize=(4.8 * len(tasks), 5.0))
     axes = fig.subplots(1, len(tasks), squeeze=False)
     thresholds: list[str] = []
     for ax, task in zip(axes[0], tasks, strict=True):
@@ -137,6 +157,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
         _style(ax)
         thr = THRESHOLDS.get(task, 0.5)
         seeds: list[int] = []
+        curves: list[tuple] = []
         max_steps = 0.0
         for method in rs.methods(task):
             color = METHOD_COLORS.get(method, None)
@@ -158,23 +179,56 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
             lo, hi = bootstrap_band(vals)
             seeds.append(vals.shape[0])
             max_steps = max(max_steps, float(grid.max()))
-            ax.plot(grid, 100 * mean, color=color, lw=1.6, label=name)
+            ls, lw = CURVE_STYLES.get(method, ("-", 1.4))
+            z = 3 if method in KEY_METHODS else 2
+            ax.plot(grid, 100 * mean, color=color, ls=ls, lw=lw, label=name, zorder=z)
+            curves.append((grid, 100 * mean, color, ls, lw, z))
             if np.isfinite(lo).any():
-                ax.fill_between(grid, 100 * lo, 100 * hi, color=color, alpha=0.15, lw=0)
+                alpha = 0.15 if method in KEY_METHODS else 0.06
+                ax.fill_between(grid, 100 * lo, 100 * hi, color=color, alpha=alpha, lw=0)
         ax.axhline(100 * thr, color="0.45", lw=0.9, ls=(0, (1, 2)), label="success threshold")
         thresholds.append(f"{100 * thr:.0f} % {'navigation' if task == 'nav' else task}")
         ax.set_title(f"{title} ({_seed_range(seeds)})" if seeds else title, fontsize=11)
         steps_axis(ax, max_steps)
         ax.set_ylabel("held-out success rate (%)", fontsize=10)
         ax.set_ylim(-3, 103)
-    _shared_legend(fig, list(axes[0]))
+        if len(curves) > 2:
+            _zoom_inset(ax, curves, max_steps, thr)
+    legend = _shared_legend(fig, list(axes[0]))
     fig.suptitle(
         "Fig. 3: learning curves, mean over seeds with 95 % bootstrap CI\n"
         f"success threshold {', '.join(thresholds)} (steps to it: steps_to_threshold.md)",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.13, 1, 0.93))
+    # the panels end above the legend (its measured height), so that it touches no axis label
+    bottom = 0.03 + (legend.get_window_extent().height / fig.bbox.height if legend is not None else 0.0) + 0.02
+    fig.tight_layout(rect=(0, bottom, 1, 1))  # the suptitle is laid out too
     return fig
+
+
+def _zoom_inset(ax: Axes, curves: list[tuple], max_steps: float, threshold: float) -> None:
+    """An inset in the panel's empty lower right: the mean curves over the last ``1 - ZOOM_FROM`` of
+    training, where they crowd together, on a y range that fits them (bands left out)."""
+    x0 = ZOOM_FROM * max_steps
+    late = np.concatenate([y[(g >= x0) & np.isfinite(y)] for g, y, *_ in curves])
+    if late.size == 0 or max_steps <= 0:
+        return
+    lo, hi = np.floor(late.min() / 5) * 5 - 1, min(101.0, np.ceil(late.max() / 5) * 5 + 1)
+    if lo < 40:  # the curves do not crowd at the top: no room for an inset, nothing to zoom on
+        return
+    inset = ax.inset_axes((0.42, 0.07, 0.55, 0.5))
+    for g, y, color, ls, lw, z in curves:
+        keep = g >= x0
+        inset.plot(g[keep], y[keep], color=color, ls=ls, lw=lw, zorder=z)
+    inset.axhline(100 * threshold, color="0.45", lw=0.9, ls=(0, (1, 2)))
+    inset.set_xlim(x0, max_steps)
+    inset.set_ylim(lo, hi)
+    inset.xaxis.set_major_formatter(ax.xaxis.get_major_formatter())
+    inset.xaxis.set_major_locator(MaxNLocator(4))
+    inset.tick_params(labelsize=7)
+    inset.grid(True, color="0.9", lw=0.5)
+    inset.set_title("zoom: second half of training", fontsize=7, pad=2)
+    ax.indicate_inset_zoom(inset, edgecolor="0.5", alpha=0.6)
 
 
 def weight_columns(prog: pd.DataFrame) -> list[str]:

@@ -74,6 +74,38 @@ def provenance_text(prov: pd.DataFrame) -> str:
     return f"commit {', '.join(commits) or 'unknown'}{' (+ uncommitted changes)' if dirty else ''}; {day_txt}"
 
 
+def folders_label(root: str | Path, folders: list[Path]) -> str:
+    """One line naming the run folders a table or figure was drawn from, as :meth:`ResultSet.label` does
+    for a whole result set: each result set with the task and methods used, the seeds, commit(s), dates
+    (from the folders' ``provenance.json``). ``folders`` are ``<root>/<profile>/<task>/<method>/seed<k>``."""
+    root = Path(root)
+    used: dict[str, dict[str, set[str]]] = {}
+    seeds: set[int] = set()
+    prov_rows = []
+    for folder in folders:
+        profile, task, method, seed = Path(folder).relative_to(root).parts[-4:]
+        used.setdefault(profile, {}).setdefault(task, set()).add(method)
+        seeds.add(int(seed.removeprefix("seed")))
+        path = Path(folder) / "provenance.json"
+        if path.exists():
+            p = json.loads(path.read_text())
+            prov_rows.append(
+                {
+                    "git_commit": p.get("git_commit", ""),
+                    "git_dirty": p.get("git_dirty", False),
+                    "started": p.get("started", ""),
+                }
+            )
+    if not used:
+        return "no runs"
+    sets = ", ".join(
+        f"data/{profile} (" + "; ".join(f"{task} {', '.join(sorted(m))}" for task, m in sorted(tasks.items())) + ")"
+        for profile, tasks in sorted(used.items())
+    )
+    prov = pd.DataFrame(prov_rows, columns=["git_commit", "git_dirty", "started"])
+    return f"{sets}; seeds {', '.join(map(str, sorted(seeds)))}; {provenance_text(prov)}"
+
+
 def profiles_in(data_dir: str | Path) -> list[str]:
     """Profile folders under ``data_dir`` that hold at least one run, in :data:`PREFERRED_PROFILES` order."""
     root = Path(data_dir)
