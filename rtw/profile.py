@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rtw.config import check_fields, check_names, field_names
+from rtw.envs import TASKS
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
 from rtw.runfiles import config_as_saved
 
@@ -25,6 +26,9 @@ PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
 PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
+TOP_KEYS = ("extends", "sweep", "proxy", *sorted(TASKS))
+"""What a profile file may hold at its top level: ``extends``, the ``[sweep]`` and ``[proxy]`` tables and
+one table per task."""
 SWEEP_KEYS = ("tasks", "methods", "seeds", "extra_seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
@@ -81,8 +85,6 @@ class Profile:
         Entries for a task or method the sweep does not run, and seeds it runs anyway, are left out; a
         profile that extends another and sets its own ``seeds`` does not inherit the table (see
         :func:`load_profile`); unknown names are an error."""
-        from rtw.envs import TASKS
-
         where = f"profile {self.name!r}: [sweep.extra_seeds]"
         if not isinstance(table, dict):
             raise ValueError(f"{where} must be a table of task = {{method = [seeds]}}, got {table!r}")
@@ -172,6 +174,7 @@ def _read_profile(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"profile file {path} is not valid TOML: {exc}") from exc
+    check_names(data, TOP_KEYS, "top-level keys or tables", prefix=f"profile file {path}: ", error=ValueError)
     base = data.pop("extends", None)
     if base is None:
         return data
@@ -199,8 +202,6 @@ def load_profile(name_or_path: str | Path) -> Profile:
 # --- checks before anything is written ------------------------------------------------------------
 def known_tasks() -> tuple[str, ...]:
     """Every task a job can name: the tasks of :data:`rtw.envs.TASKS` and the Table III proxy."""
-    from rtw.envs import TASKS
-
     return (*sorted(TASKS), PROXY_TASK)
 
 

@@ -118,3 +118,18 @@ def test_misspecified_profile_changes_only_the_safety_term():
             "safety_mode": "time",
             "safety_coef": 10.0,
         }
+
+
+@pytest.mark.parametrize(
+    ("text", "name"),
+    [("[navv]\nn_steps = 4\n", "navv"), ("bogus_key = 3\n", "bogus_key"), ("[sweeps]\nseeds = [0]\n", "sweeps")],
+)
+def test_an_unknown_top_level_key_or_table_is_refused_by_name(tmp_path, text, name):
+    path = tmp_path / "typo.toml"
+    path.write_text('extends = "smoke"\n' + text)
+    with pytest.raises(ValueError, match=rf"profile file {path}: unknown top-level keys or tables: \['{name}'\]"):
+        load_profile(path)
+    (tmp_path / "base.toml").write_text(text)  # in a file that another extends: named as well
+    path.write_text('extends = "base.toml"\n')
+    with pytest.raises(ValueError, match=rf"base.toml: unknown top-level keys or tables: \['{name}'\]"):
+        load_profile(path)
