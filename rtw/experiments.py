@@ -114,10 +114,13 @@ def run_job(
         (:func:`rtw.training.extend_run`).
     """
     profile = load_profile(profile_name)
-    validate_job(job)  # bad names, a profile without the task's table: refused before any folder is made
+    validate_job(job)  # bad names, bad configs, a proxy without its student: refused before any folder is made
     if job.task != PROXY_TASK:
         profile.run_config(job.task, job.method if job.method in METHODS else "er", job.seed)
+    profile.check_env(job.task)
     folder = job.folder(Path(out), profile.name)
+    if job.task == PROXY_TASK and not (folder / "eval.json").exists():
+        _proxy_student(profile, job, Path(out))
     if extend and (job.method in CONTROLLER_METHODS or job.task == PROXY_TASK):
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
     if (folder / "eval.json").exists() and not extend:  # finished (by another sweep since this one listed it)
@@ -208,15 +211,20 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
     return result
 
 
+def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:
+    """The run folder of the off-road student that proxy ``job`` drives; ``ValueError`` if it is not done."""
+    source = Job("offroad", job.method, job.seed)
+    if job_state(source, out, profile.name) != "done":
+        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
+    return source.folder(out, profile.name)
+
+
 def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> dict[str, Any]:
     """Run the Table III proxy with the trained off-road student of ``job.method``/``job.seed``."""
     from rtw.checkpoints import load_policy
     from rtw.proxy import run_proxy
 
-    source = Job("offroad", job.method, job.seed)
-    if job_state(source, out, profile.name) != "done":
-        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
-    controller = load_policy(source.folder(out, profile.name) / "checkpoint.pt")
+    controller = load_policy(_proxy_student(profile, job, out) / "checkpoint.pt")
     result = {
         "task": PROXY_TASK,
         "method": job.method,
@@ -341,6 +349,9 @@ def plan_sweep(
         selected.append((name, profile, jobs))
     for job in chosen if chosen is not None else [j for _, _, jobs in selected for j in jobs]:
         validate_job(job)
+    for _, profile, jobs in selected:
+        for task in dict.fromkeys(j.task for j in jobs):
+            profile.check_env(task)
     if chosen is not None and len(names) > 1:  # before leaving out the committed: those are listed too
         listed = {j for _, _, jobs in selected for j in jobs}
         if stray := [j for j in chosen if j not in listed]:

@@ -116,6 +116,21 @@ class Profile:
         except (TypeError, ValueError) as exc:
             raise ValueError(f"profile {self.name!r}, [{task}]: {exc}") from exc
 
+    def check_env(self, task: str) -> None:
+        """Raise ``ValueError`` for an override of ``[<task>.env]`` (``[proxy]`` for the proxy) that the
+        task's config refuses (an unknown field, a bad value), before anything is built or written."""
+        from rtw import envs
+
+        if task == PROXY_TASK:
+            cfg = self.proxy_config()
+            where, task, env = "[proxy]", "offroad", {**cfg.env, "difficulty": cfg.difficulty}
+        else:
+            where, env = f"[{task}.env]", self.run_config(task, self.methods[0] if self.methods else "er", 0).env
+        try:
+            envs.task_config(task, **env)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"profile {self.name!r}, {where}: {exc}") from exc
+
     def saved_config(self, task: str, method: str, seed: int) -> dict[str, Any]:
         """:meth:`run_config` as its run folder's ``config.json`` holds it."""
         return config_as_saved(self.run_config(task, method, seed))
@@ -205,6 +220,8 @@ def known_tasks() -> tuple[str, ...]:
     return (*sorted(TASKS), PROXY_TASK)
 
 
+SEED_MAX = 2**32 - 1
+"""The largest seed of a run: NumPy's global seed (which SB3 sets) takes no more."""
 KNOWN_METHODS = (*METHODS, *CONTROLLER_METHODS)
 """Every method a job can name: the training methods and the controllers that do not learn."""
 _CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "mppi_local": ("nav",), "heuristic": ("offroad",)}
@@ -212,7 +229,7 @@ _CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "mppi_local": ("nav",), "heuris
 
 def validate_job(job: Job) -> None:
     """Raise ``ValueError`` naming the known values for an unknown task or method, a controller on a
-    task it has no baseline for, or a negative seed."""
+    task it has no baseline for, or a seed outside ``[0, SEED_MAX]``."""
     tasks = known_tasks()
     if job.task not in tasks:
         raise ValueError(f"unknown task {job.task!r}; known tasks are {', '.join(tasks)}")
@@ -223,6 +240,8 @@ def validate_job(job: Job) -> None:
         raise ValueError(f"no {job.method!r} baseline for task {job.task!r}; it runs on {runs_on}")
     if isinstance(job.seed, bool) or not isinstance(job.seed, int) or job.seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {job.seed!r}")
+    if job.seed > SEED_MAX:
+        raise ValueError(f"seed must be at most 2**32 - 1 = {SEED_MAX} (NumPy's seeds), got {job.seed}")
 
 
 def profile_names(names: str | Path | Iterable[str | Path]) -> list[str]:

@@ -71,7 +71,7 @@ def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
         start = spec.expert_weights if cfg.schedule_start is None else cfg.schedule_start
         end = np.zeros(k) if cfg.schedule_end is None else cfg.schedule_end
         return Schedule(start, end, max(1, round(cfg.schedule_fraction * cfg.n_iterations)))
-    return Teacher(k, cfg.teacher, seed=cfg.seed + 1)
+    return Teacher(k, cfg.teacher, seed=(cfg.seed + 1) % 2**32)  # a seed NumPy takes, the largest run seed's too
 
 
 # --- the callback ----------------------------------------------------------------------------------

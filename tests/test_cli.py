@@ -69,6 +69,8 @@ def test_help_runs_as_a_command():
         (["train", "--task", "tiny", "--method", "er", "--seed", "-1"], ["--seed: must be an integer >= 0, got -1"]),
         (["train", "--task", "nav", "--method", "heuristic"], ["no 'heuristic' baseline for task 'nav'"]),
         (["sweep", "--workers", "0"], ["--workers: must be an integer >= 1"]),
+        (["train", "--task", "tiny", "--method", "er", "--seed", str(2**32)], ["seed must be at most 2**32 - 1"]),
+        (["train", "--task", "offroad_proxy", "--method", "er"], ["the proxy needs the finished run offroad/er/seed0"]),
     ],
 )
 def test_bad_names_exit_non_zero_list_the_known_values_and_leave_no_folders(tmp_path, capsys, argv, expect):
@@ -104,6 +106,7 @@ def test_the_python_api_refuses_bad_jobs_before_making_folders(tmp_path):
         (Job("moon", "er", 0), "unknown task 'moon'; known tasks are nav, offroad, tiny"),
         (Job("tiny", "xyz", 0), "unknown method 'xyz'; known methods are er, rr, rtw"),
         (Job("tiny", "er", -3), "seed must be an integer >= 0, got -3"),
+        (Job("tiny", "er", 2**32), r"seed must be at most 2\*\*32 - 1 = 4294967295 \(NumPy's seeds\), got 4294967296"),
     ]:
         with pytest.raises(ValueError, match=match):
             run_job("smoke", job, tmp_path)
@@ -112,6 +115,37 @@ def test_the_python_api_refuses_bad_jobs_before_making_folders(tmp_path):
     assert list(tmp_path.iterdir()) == []
     method_option = subcommands()[1]["train"]._option_string_actions["--method"]
     assert set(method_option.choices) == set(METHODS) | set(CONTROLLER_METHODS)
+
+
+def test_the_largest_seed_seeds_every_weight_source():
+    from rtw import envs
+    from rtw.runconfig import RunConfig
+    from rtw.training import make_weight_source
+
+    for method in METHODS:  # the teacher's seed is the run's + 1, wrapped into NumPy's range
+        make_weight_source(RunConfig(task="tiny", method=method, seed=2**32 - 1), envs.reward_spec("tiny"))
+
+
+@pytest.mark.parametrize(
+    ("table", "expect"),
+    [
+        ("[nav.env]\nn_beams = 0", "profile 'bad', [nav.env]: NavConfig.n_beams must be > 0, got 0"),
+        ("[nav.env]\nn_beam = 36", "profile 'bad', [nav.env]: unknown NavConfig field(s): ['n_beam']"),
+        ("[tiny.env]\nmax_step = 1.0", "'max_step' is now 'max_step_m'"),
+        ("[proxy]\nenv = { max_time_s = -1 }", "profile 'bad', [proxy]: OffroadConfig.max_time_s must be > 0"),
+    ],
+)
+def test_a_bad_env_override_is_refused_before_any_folder_is_made(tmp_path, capsys, table, expect):
+    profile, out = tmp_path / "bad.toml", tmp_path / "runs"
+    profile.write_text(f'extends = "smoke"\n{table}\n')
+    task = {"[nav": "nav", "[tin": "tiny", "[pro": "offroad_proxy"}[table[:4]]
+    for argv in (
+        ["train", "--task", task, "--method", "er", "--no-progress"],
+        ["sweep", "--tasks", task, "--methods", "er", "--data", str(tmp_path / "data")],
+    ):
+        code, _, err = run([*argv, "--profile", str(profile), "--out", str(out)], capsys)
+        assert code == 2 and expect in err and len(err.strip().splitlines()) == 1, err
+        assert not out.exists()
 
 
 def test_summaries_are_strict_json_with_null_for_undefined(tmp_path, capsys):

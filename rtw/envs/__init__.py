@@ -25,6 +25,11 @@ TASKS: dict[str, str] = {
     "tiny": "rtw.envs.tiny",
 }
 SPLITS = ("train", "eval")
+_CONFIGS = {
+    "nav": ("rtw.envs.navigation.config", "NavConfig"),
+    "offroad": ("rtw.envs.offroad_config", "OffroadConfig"),
+    "tiny": ("rtw.envs.tiny", "TinyConfig"),
+}
 
 
 def task_module(task: str) -> ModuleType:
@@ -37,6 +42,15 @@ def task_module(task: str) -> ModuleType:
 def reward_spec(task: str) -> RewardSpec:
     """The reward terms of ``task`` (primary, auxiliary, expert weights)."""
     return task_module(task).REWARD_SPEC
+
+
+def task_config(task: str, **overrides: Any) -> Any:
+    """The config dataclass of ``task`` with ``overrides`` laid on its defaults, as :func:`make` builds
+    it, without building an env: an unknown name raises ``TypeError``, a bad value ``ValueError``."""
+    if task not in _CONFIGS:
+        raise ValueError(f"unknown task {task!r}; known tasks are {sorted(TASKS)}")
+    module, name = _CONFIGS[task]
+    return getattr(importlib.import_module(module), name).from_overrides(None, **overrides)
 
 
 def make(

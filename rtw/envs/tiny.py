@@ -19,6 +19,7 @@ progress high and lure low, and a working teacher must drive the lure weight bel
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -66,6 +67,12 @@ class TinyConfig:
     """Effort penalty per step at full action (``-lure_coef * a^2``)."""
     start_noise_m: float = 0.2
     """Uniform noise on the start position (m)."""
+
+    @classmethod
+    def from_overrides(cls, base: TinyConfig | None = None, **overrides: Any) -> TinyConfig:
+        """``base`` (default config) with fields replaced; unknown names raise ``TypeError`` naming them."""
+        check_fields(cls, overrides, renamed=RENAMED)
+        return dataclasses.replace(base or cls(), **overrides)
 
 
 class TinyVecEnv(VecEnv):
@@ -194,6 +201,5 @@ def make_vec(
 
     The corridor is the same for every instance, so ``split`` and ``instances`` only offset the seed.
     """
-    check_fields(TinyConfig, overrides, renamed=RENAMED)
     offset = 1_000_000 if split == "eval" else 0
-    return TinyVecEnv(n_envs, seed + offset, TinyConfig(**overrides))
+    return TinyVecEnv(n_envs, seed + offset, TinyConfig.from_overrides(None, **overrides))
