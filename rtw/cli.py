@@ -204,9 +204,41 @@ def _print_json(obj: Any, indent: int | None = None) -> None:
     print(strict_json(obj, indent=indent))
 
 
+def _folder_option(option: str, path: str) -> None:
+    """Refuse a folder to write into that is a file, or lies under one (before any work)."""
+    for p in (Path(path), *Path(path).parents):
+        if p.exists():
+            if not p.is_dir():
+                raise ValueError(f"{option} {path}: {p} is a file, not a folder")
+            return
+
+
+def _file_option(option: str, path: str) -> None:
+    """Refuse a file to write that is a folder, or whose folder does not exist (before any work)."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{option} {path} is a folder, not a file")
+    if not p.parent.is_dir():
+        what = "is a file, not a folder" if p.parent.exists() else "does not exist"
+        raise ValueError(f"{option} {path}: its folder {p.parent} {what}")
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse the output paths that could not be written, before anything is trained or evaluated."""
+    if getattr(args, "out", None) is not None:
+        _folder_option("--out", args.out)
+    if args.command in ("collect", "park"):
+        _folder_option("--data", args.data)
+    if args.command == "figures":
+        _folder_option("--figures", args.figures)
+    if getattr(args, "json_out", None) is not None:
+        _file_option("--json-out", args.json_out)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
+        _check_outputs(args)
         return _dispatch(args)
     except (ValueError, FileNotFoundError, KeyError) as exc:
         print(f"rtw {args.command}: error: {exc}", file=sys.stderr)

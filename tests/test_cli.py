@@ -212,3 +212,23 @@ def test_sweep_skip_committed_trains_and_counts_only_what_data_lacks(tmp_path, c
     assert f"sweep mine: leaving out 1 runs committed in {data}/" in stdout
     assert "1/1" in err and "2/2" not in err  # the progress bar counts the one run trained
     assert [job_state(Job("tiny", "er", seed), out, "mine") for seed in (0, 1)] == ["missing", "done"]
+
+
+def test_output_paths_that_cannot_be_written_are_refused_before_any_work(tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    train = ["train", "--task", "tiny", "--method", "er", "--profile", "smoke", "--no-progress"]
+    student = str(tmp_path / "not_run_yet")  # the paths are checked first: no evaluation is even looked for
+    for argv, expect in [
+        ([*train, "--out", str(a_file)], f"--out {a_file}: {a_file} is a file, not a folder"),
+        (["sweep", "--profile", "smoke", "--out", f"{a_file}/runs"], f"--out {a_file}/runs: {a_file} is a file"),
+        (["collect", "--profile", "smoke", "--data", str(a_file)], f"--data {a_file}: {a_file} is a file"),
+        (["figures", "--figures", str(a_file)], f"--figures {a_file}: {a_file} is a file"),
+        (["evaluate", student, "--json-out", f"{tmp_path}/no/r.json"], f"its folder {tmp_path}/no does not exist"),
+        (["evaluate", student, "--json-out", f"{a_file}/r.json"], f"its folder {a_file} is a file, not a folder"),
+        (["evaluate", student, "--json-out", str(tmp_path)], f"--json-out {tmp_path} is a folder, not a file"),
+    ]:
+        code, out, err = run(argv, capsys)
+        assert code == 2 and err.startswith(f"rtw {argv[0]}: error: ") and expect in err, err
+        assert len(err.splitlines()) == 1 and out == "", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
