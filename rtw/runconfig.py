@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from rtw import envs
+from rtw.config import check_types
 
 METHODS = ("er", "rr", "rtw", "schedule", "half", "primary_only")
 """ER: expert weights; RR: uniform random each iteration; RTW: the teacher; schedule: linear
@@ -61,6 +62,7 @@ class StudentConfig:
     the default clips the goal step (off-road: ~390 raw of the 1000 reach the student)."""
 
     def __post_init__(self) -> None:
+        check_types(self, "student ")
         for name in ("n_steps", "batch_size", "n_epochs", "n_envs"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"student {name} must be >= 1, got {getattr(self, name)}")
@@ -89,6 +91,9 @@ class EvalConfig:
     """Held-out instances of the final evaluation (``eval.json``)."""
     max_envs: int = 100
     """At most this many envs evaluate in parallel (PyBullet tasks: keep small)."""
+
+    def __post_init__(self) -> None:
+        check_types(self, "eval ")
 
 
 TEACHER_REWARDS = ("primary_per_step", "primary_per_episode", "success_rate")
@@ -137,6 +142,7 @@ class TeacherConfig:
     """Teacher episode length in iterations; ``None`` = one continuing episode for the whole run."""
 
     def __post_init__(self) -> None:
+        check_types(self, "teacher ")
         if self.reward not in TEACHER_REWARDS:
             raise ValueError(f"teacher reward must be one of {TEACHER_REWARDS}, got {self.reward!r}")
         if self.reward_lag not in (0, 1):
@@ -194,6 +200,7 @@ class RunConfig:
             self.teacher = TeacherConfig(**self.teacher)
         if isinstance(self.eval, dict):
             self.eval = EvalConfig(**self.eval)
+        check_types(self)
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; known methods are {METHODS}")
         if self.task not in envs.TASKS:

@@ -133,3 +133,20 @@ def test_an_unknown_top_level_key_or_table_is_refused_by_name(tmp_path, text, na
     path.write_text('extends = "base.toml"\n')
     with pytest.raises(ValueError, match=rf"base.toml: unknown top-level keys or tables: \['{name}'\]"):
         load_profile(path)
+
+
+@pytest.mark.parametrize(
+    ("table", "expect"),
+    [
+        ('[nav.student]\nlearning_rate = "fast"', "[nav]: student learning_rate must be of type float, got 'fast'"),
+        ("[nav]\ntotal_timesteps = 2.5e4", "[nav]: total_timesteps must be of type int, got 25000.0"),
+        ("[nav.teacher]\nnet_arch = [64, true]", "[nav]: teacher net_arch must be of type list[int], got [64, True]"),
+        ('[nav.eval]\nmax_envs = "4"', "[nav]: eval max_envs must be of type int, got '4'"),
+    ],
+)
+def test_a_value_of_the_wrong_type_is_refused_naming_the_field_and_its_type(tmp_path, table, expect):
+    path = tmp_path / "typed.toml"
+    path.write_text(f'extends = "smoke"\n{table}\n')
+    with pytest.raises(ValueError) as info:
+        load_profile(path)
+    assert str(info.value) == f"profile 'typed', {expect}"
