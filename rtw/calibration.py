@@ -17,7 +17,6 @@ every figure with its target and verdict. Success rates are fractions in [0, 1];
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from rtw.results import bootstrap_ci, episode_table, final_table, progress_table
+from rtw.runfiles import read_json
 
 HEURISTIC_MAX = 0.30
 MPPI_MIN = 0.45
@@ -85,7 +85,7 @@ def offroad_calibration(data: str | Path, profile: str = "quick") -> dict[str, A
     out["heuristic_success"], out["mppi_success"] = heuristic, mppi
     heur_json = root / "heuristic" / "seed0" / "eval.json"
     if heur_json.exists():
-        ev = json.loads(heur_json.read_text())
+        ev = read_json(heur_json)
         out["heuristic_speed_mps"] = ev.get("speed_mps")
         out["heuristic_success_by_speed"] = ev.get("success_by_speed")
     out["targets"]["heuristic"] = _verdict(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -27,6 +28,22 @@ def _int_at_least(minimum: int):
             value = None
         if value is None or value < minimum:
             raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text}")
+        return value
+
+    return parse
+
+
+def _number_above(minimum: float, or_equal: bool = False):
+    """An argparse ``type``: a finite number > ``minimum`` (>= with ``or_equal``)."""
+    sign = ">=" if or_equal else ">"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value) or value < minimum or (value == minimum and not or_equal):
+            raise argparse.ArgumentTypeError(f"must be a finite number {sign} {minimum:g}, got {text}")
         return value
 
     return parse
@@ -137,7 +154,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     s.add_argument(
         "--progress-every",
-        type=float,
+        type=_number_above(0, or_equal=True),
         default=60.0,
         metavar="SECONDS",
         help="show each run in flight (task, method, seed, steps, success) this often, also in "
@@ -158,14 +175,17 @@ def _parser() -> argparse.ArgumentParser:
         "--task", choices=[t for t in tasks if t != PROXY_TASK], help="task of the student (default: its config.json)"
     )
     e.add_argument(
-        "--instances", type=_int_at_least(1), help="play the first N held-out instances (default: the run's final set)"
+        "--instances",
+        type=_int_at_least(1),
+        help="play the first N held-out instances, or with --grids the first N grids (default: the run's final "
+        "set; every grid)",
     )
     e.add_argument(
         "--grids",
         help="navigation: a .npy occupancy grid (0 free, 1 occupied; or a stack n x rows x cols) or a .npz of "
         "them, played once each instead of the held-out maps (rtw.envs.maps.load_grid) (default: the held-out maps)",
     )
-    e.add_argument("--cell-size", type=float, default=0.15, help="size of a grid cell (m), with --grids")
+    e.add_argument("--cell-size", type=_number_above(0), default=0.15, help="size of a grid cell (m), with --grids")
     e.add_argument("--transpose", action="store_true", help="with --grids: rows, not columns, are the travel direction")
     e.add_argument(
         "--json-out",
@@ -175,7 +195,11 @@ def _parser() -> argparse.ArgumentParser:
     st = command("status", "what is done, running, partial, parked, committed or missing in the sweep of a profile")
     profiles_option(st)
     out_option(st)
-    st.add_argument("--data", default="data", help="committed results and parked runs (<data>/_inflight) to count too")
+    st.add_argument(
+        "--data",
+        help="committed results and parked runs (<data>/_inflight) to count too (default: data, where that folder "
+        "exists)",
+    )
 
     pk = command(
         "park",
@@ -294,16 +318,21 @@ def _dispatch(args: argparse.Namespace) -> int:
             results = experiments.run_sweep(plans, args.out, args.workers, args.backend, echo, args.progress_every)
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
+        data = args.data
+        if data is None:
+            data = "data" if Path("data").is_dir() else None
+        elif not Path(data).is_dir():
+            raise FileNotFoundError(f"--data {data}: no such folder (the committed results to count)")
         names = experiments.profile_names(args.profile)
         counts: dict[str, int] = {}
         for name in names:
             prefix = f"{experiments.load_profile(name).name}: " if len(names) > 1 else ""
-            for job, state in experiments.status(name, args.out, args.data):
+            for job, state in experiments.status(name, args.out, data):
                 counts[state] = counts.get(state, 0) + 1
                 print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}")
         print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
         legend = {
-            "committed": f"committed: its result is in {args.data}/ (a sweep into {args.out}/ trains it again)",
+            "committed": f"committed: its result is in {data}/ (a sweep into {args.out}/ trains it again)",
             "parked": "parked: the next rtw sweep resumes it from its checkpoint",
             "parked-stale": "parked-stale: parked under another config; a sweep will not resume it",
         }

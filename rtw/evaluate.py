@@ -41,8 +41,8 @@ def evaluate_trained(
 
     The task and its env overrides come from the ``config.json`` beside the policy; ``task`` is needed
     (and only the task's defaults are used) when there is none. ``grids``: a ``.npy`` / ``.npz`` of
-    navigation occupancy grids (:func:`rtw.policies.read_grids`) played instead of held-out maps.
-    Returns ``{"task", "source", "summary", "episodes"}``.
+    navigation occupancy grids (:func:`rtw.policies.read_grids`) played instead of held-out maps, the
+    first ``instances`` of them when it is given. Returns ``{"task", "source", "summary", "episodes"}``.
     """
     from rtw.policies import evaluate_student, load_student, read_grids
 
@@ -51,22 +51,20 @@ def evaluate_trained(
         raise FileNotFoundError(f"no trained student at {path}")
     folder = path if path.is_dir() else path.parent
     env: dict[str, Any] = {}
+    final = DEFAULT_INSTANCES
     if (folder / "config.json").exists():
         cfg = read_config(folder)
         if task is not None and task != cfg.task:
             raise ValueError(f"--task {task} contradicts the student's config.json (task {cfg.task!r})")
-        task, env = cfg.task, dict(cfg.env)
-        instances = instances or cfg.eval.final_instances
+        task, env, final = cfg.task, dict(cfg.env), cfg.eval.final_instances
     if task is None:
         raise ValueError(f"{path} has no config.json beside it: name the task with --task")
+    user_grids = None
+    if grids is not None:
+        user_grids = read_grids(grids)
+        if instances is not None and instances > len(user_grids):
+            raise ValueError(f"--instances {instances}: the grids file {grids} holds {len(user_grids)} grids")
+        user_grids = user_grids[:instances]
     controller = load_student(path)
-    result = evaluate_student(
-        controller,
-        task,
-        env,
-        instances or DEFAULT_INSTANCES,
-        read_grids(grids) if grids is not None else None,
-        cell_size,
-        transpose,
-    )
+    result = evaluate_student(controller, task, env, instances or final, user_grids, cell_size, transpose)
     return {"task": task, "source": str(path), **result}

@@ -6,7 +6,6 @@ Run folders live at ``<out>/<profile>/<task>/<method>/seed<k>/``. The names of :
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import traceback
@@ -33,7 +32,7 @@ from rtw.profile import (
     validate_job,
 )
 from rtw.runconfig import METHODS
-from rtw.runfiles import write_json
+from rtw.runfiles import read_json, write_json
 from rtw.sweep_progress import LOG_NAME, SweepMonitor
 from rtw.training import train
 
@@ -78,7 +77,7 @@ def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
     path = job.folder(Path(out), profile.name) / "config.json"
     if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
         return None
-    saved = _flat(json.loads(path.read_text()))
+    saved = _flat(read_json(path))
     new = _flat(profile.saved_config(job.task, job.method, job.seed))
     differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
     return ", ".join(f"{k} {saved.get(k)!r} -> {new.get(k)!r}" for k in differing) or None
@@ -127,7 +126,7 @@ def run_job(
         change = config_change(profile, job, out)
         if change:
             raise _refuse_changed(folder, change)
-        return _job_summary(job, json.loads((folder / "eval.json").read_text()), 0.0)
+        return _job_summary(job, read_json(folder / "eval.json"), 0.0)
     folder.mkdir(parents=True, exist_ok=True)
     if not _take_lock(folder / "lock"):
         return {
@@ -145,7 +144,7 @@ def run_job(
         else:
             cfg = profile.run_config(job.task, job.method, job.seed)
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
-            result = json.loads((run.dir / "eval.json").read_text())
+            result = read_json(run.dir / "eval.json")
     finally:
         (folder / "lock").unlink(missing_ok=True)
     return _job_summary(job, result, time.perf_counter() - t0)

@@ -11,6 +11,7 @@ held-out instances or on a user's occupancy grids (:func:`rtw.envs.maps.load_gri
 from __future__ import annotations
 
 import io
+import math
 import pickle
 import re
 import zipfile
@@ -25,7 +26,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from rtw.checkpoints import load_checkpoint, obs_normalizer
 from rtw.controllers import PolicyController
-from rtw.runfiles import atomic_write_bytes
+from rtw.runfiles import atomic_write_bytes, read_config
 
 POLICY_FILE = "policy.zip"
 NORMALIZE_FILE = "vecnormalize.pkl"
@@ -97,14 +98,28 @@ def load_student(path: str | Path, deterministic: bool = True) -> PolicyControll
     zip_path = path / POLICY_FILE if path.is_dir() else path
     if not zip_path.exists():
         raise FileNotFoundError(f"no trained student at {path} (expected {POLICY_FILE}, a .zip or checkpoint.pt)")
-    model = PPO.load(zip_path, device="cpu")
-    normalize = None
     norm_path = zip_path.parent / NORMALIZE_FILE
-    if norm_path.exists():
-        with open(norm_path, "rb") as fh:
-            vn = pickle.load(fh)  # noqa: S301  (our own file, as VecNormalize.load does)
-        normalize = obs_normalizer(vn)
+    if not norm_path.exists() and (zip_path.parent / "config.json").exists():
+        if read_config(zip_path.parent).student.normalize_obs:
+            raise FileNotFoundError(
+                f"{zip_path.parent} lacks {NORMALIZE_FILE}: its config.json says the student was trained on "
+                "normalised observations (normalize_obs), which it needs"
+            )
+    model = PPO.load(zip_path, device="cpu")
+    normalize = obs_normalizer(_read_normalize(norm_path)) if norm_path.exists() else None
     return PolicyController(model, deterministic=deterministic, obs_normalizer=normalize)
+
+
+def _read_normalize(path: Path) -> VecNormalize:
+    """The ``VecNormalize`` saved at ``path``, or ``ValueError`` naming the file."""
+    try:
+        with open(path, "rb") as fh:
+            vn = pickle.load(fh)  # noqa: S301  (our own file, as VecNormalize.load does)
+    except Exception as exc:  # a truncated or foreign pickle raises almost anything
+        raise ValueError(f"{path} is corrupt: not a VecNormalize saved by Stable-Baselines3") from exc
+    if not isinstance(vn, VecNormalize):
+        raise ValueError(f"{path} is not a VecNormalize saved by Stable-Baselines3 (it holds a {type(vn).__name__})")
+    return vn
 
 
 def read_grids(path: str | Path) -> list[np.ndarray]:
@@ -113,8 +128,16 @@ def read_grids(path: str | Path) -> list[np.ndarray]:
     path = Path(path)
     if path.suffix not in (".npy", ".npz"):
         raise ValueError(f"grids file {path} must be .npy or .npz")
-    loaded = np.load(path)
-    arrays = [loaded[k] for k in loaded.files] if path.suffix == ".npz" else [loaded]
+    if not path.is_file():
+        raise FileNotFoundError(f"grids file {path} does not exist")
+    try:
+        loaded = np.load(path)  # pickled objects refused: a grid file holds numbers only
+        arrays = [loaded] if isinstance(loaded, np.ndarray) else [loaded[k] for k in loaded.files]
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(
+            f"grids file {path} is not a valid {path.suffix} grid file (arrays of numbers, as numpy.save or "
+            "numpy.savez write them)"
+        ) from exc
     grids: list[np.ndarray] = []
     for a in arrays:
         if a.ndim == 2:
@@ -146,6 +169,8 @@ def evaluate_student(
     from rtw.episodes import evaluate_controller, run_episodes, summarize
 
     env = dict(env or {})
+    if not (math.isfinite(cell_size) and cell_size > 0):
+        raise ValueError(f"cell_size must be a finite number of metres > 0, got {cell_size}")
     if grids is None:
         if instances < 1:
             raise ValueError(f"instances must be >= 1, got {instances}")

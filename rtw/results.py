@@ -14,7 +14,6 @@ of the mean over the seeds that reached it.
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import shutil
 import warnings
@@ -25,7 +24,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from rtw.runfiles import portable_argv, write_json
+from rtw.runfiles import portable_argv, read_json, write_json
 
 RUN_FILES = ("config.json", "progress.csv", "eval.json", "provenance.json")
 
@@ -66,7 +65,7 @@ def final_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
     for folder in run_folders(root, profile):
         path = folder / "eval.json"
         if path.exists():
-            ev = json.loads(path.read_text())
+            ev = read_json(path)
             rows.append({**_key(folder), "timesteps": ev.get("timesteps", 0), **ev["summary"]})
     return pd.DataFrame(rows)
 
@@ -78,7 +77,7 @@ def episode_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
         path = folder / "eval.json"
         if path.exists():
             key = _key(folder)
-            rows.extend({**key, **ep} for ep in json.loads(path.read_text())["episodes"])
+            rows.extend({**key, **ep} for ep in read_json(path)["episodes"])
     return pd.DataFrame(rows)
 
 
@@ -265,7 +264,7 @@ def collect(out: str | Path, profile: str, data: str | Path = "data") -> list[Pa
                 written.append(dest / name)
         prov = dest / "provenance.json"
         if prov.exists():  # committed data must not carry this machine's paths
-            info = json.loads(prov.read_text())
+            info = read_json(prov)
             info["argv"] = portable_argv(info.get("argv", []))
             write_json(prov, info)
         if (folder / "checkpoint.pt").exists() and folder.name in {f"seed{s}" for s in SHIPPED_SEEDS}:

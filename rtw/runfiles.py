@@ -63,17 +63,30 @@ def _defined(x: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
+def read_json(path: str | Path) -> Any:
+    """The JSON content of ``path``; a file that is not JSON raises ``ValueError`` naming it."""
+    try:
+        return json.loads(Path(path).read_text())
+    except ValueError as exc:  # not JSON, or not text
+        raise ValueError(f"{path} is corrupt: not valid JSON ({exc})") from exc
+
+
 def config_as_saved(cfg: RunConfig) -> dict[str, Any]:
     """``cfg`` as ``config.json`` holds it (JSON types), for comparing with a saved run."""
     return json.loads(strict_json(cfg.to_dict()))
 
 
 def read_config(run_dir: str | Path) -> RunConfig:
-    """The :class:`RunConfig` saved in ``run_dir/config.json``."""
+    """The :class:`RunConfig` saved in ``run_dir/config.json``; ``ValueError`` naming the file if it is
+    corrupt or not a run's config."""
     path = Path(run_dir) / "config.json"
     if not path.exists():
         raise FileNotFoundError(f"{run_dir} holds no run (no config.json)")
-    return RunConfig(**json.loads(path.read_text()))
+    saved = read_json(path)
+    try:
+        return RunConfig(**saved)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path} is not the config of an rtw run ({exc})") from exc
 
 
 def portable_argv(argv: list[str]) -> list[str]:

@@ -18,7 +18,6 @@ re-exported here), the run folder's text files (:mod:`rtw.runfiles`), the checkp
 from __future__ import annotations
 
 import io
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -36,7 +35,7 @@ from rtw.checkpoints import load_checkpoint, obs_normalizer, restore, save_check
 from rtw.controllers import PolicyController
 from rtw.rewards import RewardSpec
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
-from rtw.runfiles import atomic_write_text, config_as_saved, provenance, write_json
+from rtw.runfiles import atomic_write_text, config_as_saved, provenance, read_json, write_json
 from rtw.shaping import RewardWeighting
 from rtw.student import final_evaluation, make_student, make_student_env, periodic_evaluator
 from rtw.teacher import Teacher
@@ -160,7 +159,7 @@ class Run:
         config_path = self.dir / "config.json"
         if not config_path.exists():
             return
-        saved = json.loads(config_path.read_text())
+        saved = read_json(config_path)
         if saved != config_as_saved(self.cfg):
             raise ValueError(
                 f"run folder {self.dir} holds a run with a different config; use another --out folder, "
@@ -267,7 +266,7 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
     config_path = run_dir / "config.json"
     if not config_path.exists():
         raise FileNotFoundError(f"{run_dir} holds no run to extend (no config.json)")
-    saved = json.loads(config_path.read_text())
+    saved = read_json(config_path)
     new = config_as_saved(cfg)
     if saved == new:
         return False
@@ -282,10 +281,10 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
         raise ValueError(f"cannot extend {run_dir}: the schedule's ramp depends on total_timesteps")
     final = run_dir / "eval.json"
     if final.exists():
-        timesteps = json.loads(final.read_text()).get("timesteps", saved["total_timesteps"])
+        timesteps = read_json(final).get("timesteps", saved["total_timesteps"])
         final.replace(run_dir / f"eval_{timesteps}.json")
     prov_path = run_dir / "provenance.json"
-    prov = json.loads(prov_path.read_text()) if prov_path.exists() else {}
+    prov = read_json(prov_path) if prov_path.exists() else {}
     prov.setdefault("extensions", []).append(
         {"from_total_timesteps": saved["total_timesteps"], "to_total_timesteps": new["total_timesteps"]}
     )

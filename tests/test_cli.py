@@ -71,6 +71,9 @@ def test_help_runs_as_a_command():
         (["sweep", "--workers", "0"], ["--workers: must be an integer >= 1"]),
         (["train", "--task", "tiny", "--method", "er", "--seed", str(2**32)], ["seed must be at most 2**32 - 1"]),
         (["train", "--task", "offroad_proxy", "--method", "er"], ["the proxy needs the finished run offroad/er/seed0"]),
+        (["sweep", "--progress-every", "-5"], ["--progress-every: must be a finite number >= 0, got -5"]),
+        (["sweep", "--progress-every", "nan"], ["--progress-every: must be a finite number >= 0, got nan"]),
+        (["status", "--data", "/nonexistent"], ["--data /nonexistent: no such folder"]),
     ],
 )
 def test_bad_names_exit_non_zero_list_the_known_values_and_leave_no_folders(tmp_path, capsys, argv, expect):
@@ -193,7 +196,7 @@ def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys,
     (tmp_path / "landscape").mkdir()  # a folder here without profiles does not hide rtw/profiles/landscape
     names = profile_names("landscape")
     assert len(names) >= 6 and all(Path(n).parent.name == "landscape" and Path(n).is_absolute() for n in names)
-    code, out, _ = run(["status", "--profile", "landscape", "--out", "runs", "--data", "data"], capsys)
+    code, out, _ = run(["status", "--profile", "landscape", "--out", "runs"], capsys)  # no data/ here: none counted
     lines = out.splitlines()
     assert code == 0 and lines[-1] == f"missing={5 * len(names)}"
     assert "missing      nav_landscape_c0_p0_s1: nav/er/seed0" in lines
@@ -232,3 +235,22 @@ def test_output_paths_that_cannot_be_written_are_refused_before_any_work(tmp_pat
         assert code == 2 and err.startswith(f"rtw {argv[0]}: error: ") and expect in err, err
         assert len(err.splitlines()) == 1 and out == "", err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_a_corrupt_run_file_is_named(tmp_path, capsys):
+    from rtw.experiments import load_profile
+    from rtw.results import final_table
+    from rtw.runfiles import write_json
+
+    folder = Job("tiny", "er", 0).folder(tmp_path, "smoke")
+    folder.mkdir(parents=True)
+    write_json(folder / "config.json", load_profile("smoke").saved_config("tiny", "er", 0))
+    (folder / "eval.json").write_text('{"summary": ')  # a finished run whose result was cut short
+    train = ["train", "--task", "tiny", "--method", "er", "--profile", "smoke", "--out", str(tmp_path)]
+    code, _, err = run(train, capsys)
+    assert code == 2 and err.startswith(f"rtw train: error: {folder}/eval.json is corrupt: not valid JSON"), err
+    with pytest.raises(ValueError, match=f"{folder}/eval.json is corrupt"):
+        final_table(tmp_path, "smoke")
+    (folder / "config.json").write_bytes(b"\xff\xfe")
+    code, _, err = run(train, capsys)
+    assert code == 2 and err.startswith(f"rtw train: error: {folder}/config.json is corrupt"), err

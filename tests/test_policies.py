@@ -1,6 +1,8 @@
 """Shipped students: checkpoint -> policy.zip (+ vecnormalize.pkl) -> evaluation, in rtw and in plain SB3."""
 
 import json
+import pickle
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -12,7 +14,7 @@ from rtw.checkpoints import load_policy
 from rtw.cli import main
 from rtw.evaluate import evaluate_trained
 from rtw.experiments import load_profile
-from rtw.policies import export_student, load_student, read_grids, rollout_nav, shipped_students
+from rtw.policies import evaluate_student, export_student, load_student, read_grids, rollout_nav, shipped_students
 from rtw.results import collect
 from rtw.training import train
 
@@ -80,6 +82,44 @@ def test_read_grids_takes_npy_stacks_and_npz(tmp_path):
         read_grids(tmp_path / "grids.txt")
 
 
+def test_grids_files_that_are_not_numbers_are_refused_by_name(tmp_path):
+    rng = np.random.default_rng(0)
+    (tmp_path / "noise.npy").write_bytes(rng.bytes(500))
+    (tmp_path / "noise.npz").write_bytes(rng.bytes(500))
+    np.save(tmp_path / "objects.npy", np.array([{"a": 1}], dtype=object))  # pickled: refused, never unpickled
+    for name in ("noise.npy", "noise.npz", "objects.npy"):
+        with pytest.raises(ValueError, match=f"grids file .*{name} is not a valid .np. grid file") as info:
+            read_grids(tmp_path / name)
+        assert "pickle" not in str(info.value)
+    with pytest.raises(FileNotFoundError, match="grids file .*none.npy does not exist"):
+        read_grids(tmp_path / "none.npy")
+    with pytest.raises(ValueError, match="cell_size must be a finite number of metres > 0, got nan"):
+        evaluate_student(None, "nav", grids=[np.zeros((30, 30))], cell_size=float("nan"))
+
+
+def test_a_student_without_the_normalisation_its_config_names_is_refused(tiny_run, tmp_path, capsys):
+    export_student(tiny_run.dir / "checkpoint.pt", tmp_path)
+    (tmp_path / "config.json").write_text((tiny_run.dir / "config.json").read_text())  # normalize_obs = true
+    pkl = tmp_path / "vecnormalize.pkl"
+    saved = pkl.read_bytes()
+    pkl.unlink()
+    with pytest.raises(FileNotFoundError, match=f"{tmp_path} lacks vecnormalize.pkl: its config.json says"):
+        load_student(tmp_path)
+    assert main(["evaluate", str(tmp_path)]) == 2  # it was evaluated on raw observations, rc 0
+    assert len(capsys.readouterr().err.splitlines()) == 1
+    for content, text in [(saved[:40], "is corrupt: not a VecNormalize"), (pickle.dumps({}), "is not a VecNormalize")]:
+        pkl.write_bytes(content)  # cut short, or another object: it said "invalid literal for int()"
+        with pytest.raises(ValueError, match=re.escape(f"{pkl} {text} saved by Stable-Baselines3")):
+            load_student(tmp_path)
+    pkl.write_bytes(saved)
+    (tmp_path / "config.json").write_text('{"task": "tiny",')
+    assert main(["evaluate", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.startswith(f"rtw evaluate: error: {tmp_path}/config.json is corrupt: not valid JSON")
+    (tmp_path / "config.json").write_text('{"task": "tiny", "bogus": 1}')
+    with pytest.raises(ValueError, match=f"{tmp_path}/config.json is not the config of an rtw run .*'bogus'"):
+        evaluate_trained(tmp_path)
+
+
 def test_cli_evaluates_a_nav_student_on_user_grids(tmp_path, capsys):
     cfg = load_profile("smoke").run_config("nav", "er", 0)
     run = train(cfg, tmp_path / "run")
@@ -103,6 +143,15 @@ def test_cli_evaluates_a_nav_student_on_user_grids(tmp_path, capsys):
     assert "grid 0" in capsys.readouterr().err
     assert main(["evaluate", str(tmp_path / "student" / "policy.zip"), "--task", "offroad"]) == 2
     assert "contradicts" in capsys.readouterr().err
+    grids = ["evaluate", str(tmp_path / "student"), "--grids", str(tmp_path / "grids.npz")]
+    assert main([*grids, "--instances", "2", "--json-out", str(report)]) == 0  # the first two grids
+    assert [e["instance"] for e in json.loads(report.read_text())["episodes"]] == [0.0, 1.0]
+    assert main([*grids, "--instances", "4"]) == 2
+    assert capsys.readouterr().err == f"rtw evaluate: error: --instances 4: the grids file {grids[-1]} holds 3 grids\n"
+    for size in ("nan", "inf", "0", "-1"):
+        with pytest.raises(SystemExit):
+            main([*grids, "--cell-size", size])
+        assert f"--cell-size: must be a finite number > 0, got {size}" in capsys.readouterr().err
     student = load_student(tmp_path / "student")
     frame, metrics = rollout_nav(student, grid=post, env=cfg.env)
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -10,6 +9,7 @@ import pandas as pd
 
 from rtw import results
 from rtw.report.paper import METHOD_ORDER, PAPER_TASKS
+from rtw.runfiles import read_json
 
 PREFERRED_PROFILES = ("quick", "smoke")
 """Result sets in the order :func:`select_profile` prefers them (then any other profile, by name)."""
@@ -117,7 +117,7 @@ def load(data_dir: str | Path = "data", profile: str | None = None) -> ResultSet
     for folder in results.run_folders(root, name):
         path = folder / "provenance.json"
         if path.exists():
-            p = json.loads(path.read_text())
+            p = read_json(path)
             prov_rows.append(
                 {
                     "folder": str(folder.relative_to(root)),
