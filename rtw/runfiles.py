@@ -95,25 +95,33 @@ def portable_argv(argv: list[str]) -> list[str]:
 
 
 def provenance(cfg: RunConfig) -> dict[str, Any]:
-    """Git commit, package versions, machine and command line of this run."""
-    root = Path(__file__).resolve().parent.parent
+    """rtw's version, its git commit (when rtw runs from a git checkout of itself), package versions,
+    machine and command line of this run."""
+    package = Path(__file__).resolve().parent
 
     def git(*args: str) -> str:
         try:
-            out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10)
-            return out.stdout.strip()
+            out = subprocess.run(["git", *args], cwd=package.parent, capture_output=True, text=True, timeout=10)
+            return out.stdout.strip() if out.returncode == 0 else ""
         except (OSError, subprocess.SubprocessError):
             return ""
 
+    # an installed rtw (site-packages) may lie inside someone else's repository (a .venv in a project):
+    # its commit is rtw's only when the checkout's top level holds this very package
+    top = git("rev-parse", "--show-toplevel")
+    checkout = bool(top) and (Path(top) / "rtw").resolve() == package
     versions = {}
     for pkg in ("rtw", "torch", "stable-baselines3", "gymnasium", "numpy", "pybullet", "casadi"):
         try:
             versions[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
             versions[pkg] = None
+    import rtw
+
     return {
-        "git_commit": git("rev-parse", "HEAD"),
-        "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+        "rtw_version": versions["rtw"] or rtw.__version__,
+        "git_commit": git("rev-parse", "HEAD") if checkout else None,
+        "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")) if checkout else None,
         "versions": versions,
         "python": sys.version.split()[0],
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},

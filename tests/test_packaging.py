@@ -1,5 +1,8 @@
-"""What a built wheel ships: every profile file of the source tree, the licence, its SPDX metadata."""
+"""What a built wheel ships: every profile file of the source tree, the licence, its SPDX metadata; and
+what an installed wheel records of itself in a run's provenance."""
 
+import json
+import os
 import shutil
 import subprocess
 import sys
@@ -50,3 +53,31 @@ def test_wheel_carries_the_licence_and_an_spdx_expression(wheel):
 def test_pyproject_license_is_an_spdx_string():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert project["license"] == "MIT" and project["license-files"] == ["LICENSE"]
+
+
+def test_provenance_names_rtw_s_own_commit_only(wheel, tmp_path):
+    from rtw.runconfig import RunConfig
+    from rtw.runfiles import provenance
+
+    project = tmp_path / "project"  # a user's own repository, rtw installed from the wheel into its .venv
+    site = project / ".venv" / "site-packages"
+    wheel.extractall(site)
+    (project / "notes.txt").write_text("mine\n")
+    git = ["git", "-c", "user.name=u", "-c", "user.email=u@example.org"]
+    for args in (["init", "-q"], ["add", "notes.txt"], ["commit", "-q", "-m", "mine"]):
+        subprocess.run([*git, *args], cwd=project, check=True, capture_output=True)
+    code = (
+        "import json, rtw.runfiles as r; from rtw.runconfig import RunConfig; "
+        "print(json.dumps([r.__file__, r.provenance(RunConfig())]))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=project, env=env, capture_output=True, text=True, check=True
+    )
+    module, installed = json.loads(done.stdout.splitlines()[-1])
+    assert Path(module).is_relative_to(site)
+    assert installed["rtw_version"] == "0.1.0" and installed["versions"]["rtw"] is not None
+    assert installed["git_commit"] is None and installed["git_dirty"] is None  # not the project's commit
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    if head:  # rtw run from its own checkout (this one): its commit
+        assert provenance(RunConfig())["git_commit"] == head

@@ -296,8 +296,9 @@ Small files only (no checkpoints): one folder per run,
 
     data/<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
 
-- `config.json`: the resolved run config (`rtw.training.RunConfig`); `provenance.json`: git commit (and whether
-  the tree had uncommitted changes), package versions, machine, command line, start time.
+- `config.json`: the resolved run config (`rtw.training.RunConfig`); `provenance.json`: rtw's version, its git
+  commit when rtw ran from a checkout of itself (and whether the tree had uncommitted changes), package versions,
+  machine, command line, start time.
 - `progress.csv`: one row per student iteration (timesteps, wall time, weights `w_<term>`, raw auxiliary means
   `aux_<term>`, training success, `teacher_*` for RTW, `eval_*` every few iterations on held-out instances).
 - `eval.json`: the final evaluation on the full held-out set (summary and every episode). MPPI runs hold only
