@@ -12,8 +12,10 @@ STAMP := $(VENV)/.installed
 # CPU builds by default (plain PyPI gives Linux a multi-GB CUDA build). Unreachable (offline, a local
 # mirror), torch comes from pip's configured indexes. Another build: TORCH_INDEX=.../whl/cu128, or
 # TORCH_INDEX= for PyPI's default; another version: TORCH_SPEC=torch==X (then rm -rf .venv, make setup).
+# A CUDA build on a machine without a GPU is named after the install, with the TORCH_INDEX fix.
 TORCH_SPEC ?= torch==2.13.0
-TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
+TORCH_CPU_INDEX := https://download.pytorch.org/whl/cpu
+TORCH_INDEX ?= $(TORCH_CPU_INDEX)
 # JupyterLab refuses to run as root (every container) without --allow-root; LAB_FLAGS adds others
 ALLOW_ROOT = $(if $(filter 0,$(shell id -u)),--allow-root)
 LAB_FLAGS ?=
@@ -36,7 +38,8 @@ $(STAMP): pyproject.toml
 	  echo "torch: $(if $(TORCH_INDEX),$(TORCH_INDEX) not reachable; )$(TORCH_SPEC) from pip's configured indexes"; \
 	  $(BIN)/python -m pip install -q "$(TORCH_SPEC)"; \
 	fi
-	@$(BIN)/python -W ignore -c "import torch; print('torch', torch.__version__, '| CUDA', torch.version.cuda or 'none (CPU build)')"
+	@$(BIN)/python -W ignore -c "import torch; cuda = torch.version.cuda; print('torch', torch.__version__, '| CUDA', cuda or 'none (CPU build)'); \
+	  cuda and not torch.cuda.is_available() and print('torch: a CUDA', cuda, 'build on a machine without a GPU (several GB of nvidia-* packages it cannot use); for the CPU build: rm -rf $(VENV) && make setup TORCH_INDEX=$(TORCH_CPU_INDEX), or TORCH_INDEX=<a reachable mirror of it>')"
 	$(BIN)/python -m pip install -q -e ".[dev,notebooks]"
 	touch $(STAMP)
 
