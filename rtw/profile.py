@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from rtw.config import check_fields, check_names, field_names
 from rtw.envs import TASKS
-from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
+from rtw.runconfig import METHODS, SEED_MAX, EvalConfig, RunConfig, StudentConfig, TeacherConfig
 from rtw.runfiles import config_as_saved
 
 if TYPE_CHECKING:
@@ -220,8 +220,6 @@ def known_tasks() -> tuple[str, ...]:
     return (*sorted(TASKS), PROXY_TASK)
 
 
-SEED_MAX = 2**32 - 1
-"""The largest seed of a run: NumPy's global seed (which SB3 sets) takes no more."""
 KNOWN_METHODS = (*METHODS, *CONTROLLER_METHODS)
 """Every method a job can name: the training methods and the controllers that do not learn."""
 _CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "mppi_local": ("nav",), "heuristic": ("offroad",)}

@@ -96,6 +96,8 @@ class EvalConfig:
         check_types(self, "eval ")
 
 
+SEED_MAX = 2**32 - 1
+"""The largest seed of a run: NumPy's global seed (which SB3 sets) takes no more."""
 TEACHER_REWARDS = ("primary_per_step", "primary_per_episode", "success_rate")
 
 
@@ -205,6 +207,8 @@ class RunConfig:
             raise ValueError(f"unknown method {self.method!r}; known methods are {METHODS}")
         if self.task not in envs.TASKS:
             raise ValueError(f"unknown task {self.task!r}; known tasks are {sorted(envs.TASKS)}")
+        if not 0 <= self.seed <= SEED_MAX:
+            raise ValueError(f"seed must be in [0, 2**32 - 1 = {SEED_MAX}], got {self.seed}")
         if self.total_timesteps < 1:
             raise ValueError(f"total_timesteps must be >= 1, got {self.total_timesteps}")
         if self.checkpoint_every < 1:

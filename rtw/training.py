@@ -31,6 +31,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv
 
+from rtw import envs
 from rtw.checkpoints import load_checkpoint, obs_normalizer, restore, save_checkpoint
 from rtw.controllers import PolicyController
 from rtw.rewards import RewardSpec
@@ -174,6 +175,7 @@ class Run:
         """
         cfg = self.cfg
         th.set_num_threads(cfg.torch_threads)
+        envs.task_config(cfg.task, **cfg.env)  # bad env overrides: refused before the folder is made
         self.dir.mkdir(parents=True, exist_ok=True)
         config_path = self.dir / "config.json"
         if resume:

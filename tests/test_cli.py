@@ -127,6 +127,17 @@ def test_the_largest_seed_seeds_every_weight_source():
 
     for method in METHODS:  # the teacher's seed is the run's + 1, wrapped into NumPy's range
         make_weight_source(RunConfig(task="tiny", method=method, seed=2**32 - 1), envs.reward_spec("tiny"))
+    with pytest.raises(ValueError, match=r"seed must be in \[0, 2\*\*32 - 1 = 4294967295\], got 4294967296"):
+        RunConfig(task="tiny", seed=2**32)
+
+
+def test_training_refuses_bad_env_overrides_before_making_its_folder(tmp_path):
+    from rtw.runconfig import RunConfig
+    from rtw.training import train
+
+    with pytest.raises(ValueError, match="NavConfig.n_beams must be > 0, got 0"):
+        train(RunConfig(task="nav", env={"n_beams": 0}), tmp_path / "run")
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(
