@@ -249,7 +249,7 @@ def _file_option(option: str, path: str) -> None:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse the output paths that could not be written, before anything is trained or evaluated."""
-    if getattr(args, "out", None) is not None:
+    if args.command in ("train", "sweep", "status", "park", "collect"):  # --out: the parent of run folders
         _folder_option("--out", args.out)
     if args.command in ("collect", "park"):
         _folder_option("--data", args.data)
