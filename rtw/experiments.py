@@ -6,7 +6,6 @@ Run folders live at ``<out>/<profile>/<task>/<method>/seed<k>/``. The names of :
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import traceback
@@ -33,7 +32,7 @@ from rtw.profile import (
     validate_job,
 )
 from rtw.runconfig import METHODS
-from rtw.runfiles import write_json
+from rtw.runfiles import read_json, write_json
 from rtw.sweep_progress import LOG_NAME, SweepMonitor
 from rtw.training import train
 
@@ -78,7 +77,7 @@ def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
     path = job.folder(Path(out), profile.name) / "config.json"
     if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
         return None
-    saved = _flat(json.loads(path.read_text()))
+    saved = _flat(read_json(path))
     new = _flat(profile.saved_config(job.task, job.method, job.seed))
     differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
     return ", ".join(f"{k} {saved.get(k)!r} -> {new.get(k)!r}" for k in differing) or None
@@ -114,17 +113,20 @@ def run_job(
         (:func:`rtw.training.extend_run`).
     """
     profile = load_profile(profile_name)
-    validate_job(job)  # bad names, a profile without the task's table: refused before any folder is made
+    validate_job(job)  # bad names, bad configs, a proxy without its student: refused before any folder is made
     if job.task != PROXY_TASK:
         profile.run_config(job.task, job.method if job.method in METHODS else "er", job.seed)
+    profile.check_env(job.task)
     folder = job.folder(Path(out), profile.name)
+    if job.task == PROXY_TASK and not (folder / "eval.json").exists():
+        _proxy_student(profile, job, Path(out))
     if extend and (job.method in CONTROLLER_METHODS or job.task == PROXY_TASK):
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
     if (folder / "eval.json").exists() and not extend:  # finished (by another sweep since this one listed it)
         change = config_change(profile, job, out)
         if change:
             raise _refuse_changed(folder, change)
-        return _job_summary(job, json.loads((folder / "eval.json").read_text()), 0.0)
+        return _job_summary(job, read_json(folder / "eval.json"), 0.0)
     folder.mkdir(parents=True, exist_ok=True)
     if not _take_lock(folder / "lock"):
         return {
@@ -142,7 +144,7 @@ def run_job(
         else:
             cfg = profile.run_config(job.task, job.method, job.seed)
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
-            result = json.loads((run.dir / "eval.json").read_text())
+            result = read_json(run.dir / "eval.json")
     finally:
         (folder / "lock").unlink(missing_ok=True)
     return _job_summary(job, result, time.perf_counter() - t0)
@@ -208,15 +210,20 @@ def evaluate_controller_job(profile: Profile, job: Job, folder: Path) -> dict[st
     return result
 
 
+def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:
+    """The run folder of the off-road student that proxy ``job`` drives; ``ValueError`` if it is not done."""
+    source = Job("offroad", job.method, job.seed)
+    if job_state(source, out, profile.name) != "done":
+        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
+    return source.folder(out, profile.name)
+
+
 def evaluate_proxy_job(profile: Profile, job: Job, out: Path, folder: Path) -> dict[str, Any]:
     """Run the Table III proxy with the trained off-road student of ``job.method``/``job.seed``."""
     from rtw.checkpoints import load_policy
     from rtw.proxy import run_proxy
 
-    source = Job("offroad", job.method, job.seed)
-    if job_state(source, out, profile.name) != "done":
-        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
-    controller = load_policy(source.folder(out, profile.name) / "checkpoint.pt")
+    controller = load_policy(_proxy_student(profile, job, out) / "checkpoint.pt")
     result = {
         "task": PROXY_TASK,
         "method": job.method,
@@ -341,6 +348,9 @@ def plan_sweep(
         selected.append((name, profile, jobs))
     for job in chosen if chosen is not None else [j for _, _, jobs in selected for j in jobs]:
         validate_job(job)
+    for _, profile, jobs in selected:
+        for task in dict.fromkeys(j.task for j in jobs):
+            profile.check_env(task)
     if chosen is not None and len(names) > 1:  # before leaving out the committed: those are listed too
         listed = {j for _, _, jobs in selected for j in jobs}
         if stray := [j for j in chosen if j not in listed]:

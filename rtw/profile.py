@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rtw.config import check_fields, check_names, field_names
-from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
+from rtw.envs import TASKS
+from rtw.runconfig import METHODS, SEED_MAX, EvalConfig, RunConfig, StudentConfig, TeacherConfig
 from rtw.runfiles import config_as_saved
 
 if TYPE_CHECKING:
@@ -25,6 +26,9 @@ PROFILE_DIR = Path(__file__).parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
 PROXY_TASK = "offroad_proxy"
 """Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
+TOP_KEYS = ("extends", "sweep", "proxy", *sorted(TASKS))
+"""What a profile file may hold at its top level: ``extends``, the ``[sweep]`` and ``[proxy]`` tables and
+one table per task."""
 SWEEP_KEYS = ("tasks", "methods", "seeds", "extra_seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_METHODS = ("er", "rr", "rtw")
 PAPER_METHODS = ("er", "rr", "rtw")
@@ -81,8 +85,6 @@ class Profile:
         Entries for a task or method the sweep does not run, and seeds it runs anyway, are left out; a
         profile that extends another and sets its own ``seeds`` does not inherit the table (see
         :func:`load_profile`); unknown names are an error."""
-        from rtw.envs import TASKS
-
         where = f"profile {self.name!r}: [sweep.extra_seeds]"
         if not isinstance(table, dict):
             raise ValueError(f"{where} must be a table of task = {{method = [seeds]}}, got {table!r}")
@@ -113,6 +115,21 @@ class Profile:
             return RunConfig(task=task, method=method, seed=seed, **section)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"profile {self.name!r}, [{task}]: {exc}") from exc
+
+    def check_env(self, task: str) -> None:
+        """Raise ``ValueError`` for an override of ``[<task>.env]`` (``[proxy]`` for the proxy) that the
+        task's config refuses (an unknown field, a bad value), before anything is built or written."""
+        from rtw import envs
+
+        if task == PROXY_TASK:
+            cfg = self.proxy_config()
+            where, task, env = "[proxy]", "offroad", {**cfg.env, "difficulty": cfg.difficulty}
+        else:
+            where, env = f"[{task}.env]", self.run_config(task, self.methods[0] if self.methods else "er", 0).env
+        try:
+            envs.task_config(task, **env)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"profile {self.name!r}, {where}: {exc}") from exc
 
     def saved_config(self, task: str, method: str, seed: int) -> dict[str, Any]:
         """:meth:`run_config` as its run folder's ``config.json`` holds it."""
@@ -172,6 +189,7 @@ def _read_profile(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"profile file {path} is not valid TOML: {exc}") from exc
+    check_names(data, TOP_KEYS, "top-level keys or tables", prefix=f"profile file {path}: ", error=ValueError)
     base = data.pop("extends", None)
     if base is None:
         return data
@@ -199,8 +217,6 @@ def load_profile(name_or_path: str | Path) -> Profile:
 # --- checks before anything is written ------------------------------------------------------------
 def known_tasks() -> tuple[str, ...]:
     """Every task a job can name: the tasks of :data:`rtw.envs.TASKS` and the Table III proxy."""
-    from rtw.envs import TASKS
-
     return (*sorted(TASKS), PROXY_TASK)
 
 
@@ -211,7 +227,7 @@ _CONTROLLER_TASKS = {"mppi": ("nav", "offroad"), "mppi_local": ("nav",), "heuris
 
 def validate_job(job: Job) -> None:
     """Raise ``ValueError`` naming the known values for an unknown task or method, a controller on a
-    task it has no baseline for, or a negative seed."""
+    task it has no baseline for, or a seed outside ``[0, SEED_MAX]``."""
     tasks = known_tasks()
     if job.task not in tasks:
         raise ValueError(f"unknown task {job.task!r}; known tasks are {', '.join(tasks)}")
@@ -222,6 +238,8 @@ def validate_job(job: Job) -> None:
         raise ValueError(f"no {job.method!r} baseline for task {job.task!r}; it runs on {runs_on}")
     if isinstance(job.seed, bool) or not isinstance(job.seed, int) or job.seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {job.seed!r}")
+    if job.seed > SEED_MAX:
+        raise ValueError(f"seed must be at most 2**32 - 1 = {SEED_MAX} (NumPy's seeds), got {job.seed}")
 
 
 def profile_names(names: str | Path | Iterable[str | Path]) -> list[str]:

@@ -18,7 +18,6 @@ re-exported here), the run folder's text files (:mod:`rtw.runfiles`), the checkp
 from __future__ import annotations
 
 import io
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -32,11 +31,12 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv
 
+from rtw import envs
 from rtw.checkpoints import load_checkpoint, obs_normalizer, restore, save_checkpoint
 from rtw.controllers import PolicyController
 from rtw.rewards import RewardSpec
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
-from rtw.runfiles import atomic_write_text, config_as_saved, provenance, write_json
+from rtw.runfiles import atomic_write_text, config_as_saved, provenance, read_json, write_json
 from rtw.shaping import RewardWeighting
 from rtw.student import final_evaluation, make_student, make_student_env, periodic_evaluator
 from rtw.teacher import Teacher
@@ -71,7 +71,7 @@ def make_weight_source(cfg: RunConfig, spec: RewardSpec) -> WeightSource:
         start = spec.expert_weights if cfg.schedule_start is None else cfg.schedule_start
         end = np.zeros(k) if cfg.schedule_end is None else cfg.schedule_end
         return Schedule(start, end, max(1, round(cfg.schedule_fraction * cfg.n_iterations)))
-    return Teacher(k, cfg.teacher, seed=cfg.seed + 1)
+    return Teacher(k, cfg.teacher, seed=(cfg.seed + 1) % 2**32)  # a seed NumPy takes, the largest run seed's too
 
 
 # --- the callback ----------------------------------------------------------------------------------
@@ -160,7 +160,7 @@ class Run:
         config_path = self.dir / "config.json"
         if not config_path.exists():
             return
-        saved = json.loads(config_path.read_text())
+        saved = read_json(config_path)
         if saved != config_as_saved(self.cfg):
             raise ValueError(
                 f"run folder {self.dir} holds a run with a different config; use another --out folder, "
@@ -175,6 +175,7 @@ class Run:
         """
         cfg = self.cfg
         th.set_num_threads(cfg.torch_threads)
+        envs.task_config(cfg.task, **cfg.env)  # bad env overrides: refused before the folder is made
         self.dir.mkdir(parents=True, exist_ok=True)
         config_path = self.dir / "config.json"
         if resume:
@@ -267,7 +268,7 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
     config_path = run_dir / "config.json"
     if not config_path.exists():
         raise FileNotFoundError(f"{run_dir} holds no run to extend (no config.json)")
-    saved = json.loads(config_path.read_text())
+    saved = read_json(config_path)
     new = config_as_saved(cfg)
     if saved == new:
         return False
@@ -282,10 +283,10 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
         raise ValueError(f"cannot extend {run_dir}: the schedule's ramp depends on total_timesteps")
     final = run_dir / "eval.json"
     if final.exists():
-        timesteps = json.loads(final.read_text()).get("timesteps", saved["total_timesteps"])
+        timesteps = read_json(final).get("timesteps", saved["total_timesteps"])
         final.replace(run_dir / f"eval_{timesteps}.json")
     prov_path = run_dir / "provenance.json"
-    prov = json.loads(prov_path.read_text()) if prov_path.exists() else {}
+    prov = read_json(prov_path) if prov_path.exists() else {}
     prov.setdefault("extensions", []).append(
         {"from_total_timesteps": saved["total_timesteps"], "to_total_timesteps": new["total_timesteps"]}
     )

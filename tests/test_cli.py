@@ -69,6 +69,11 @@ def test_help_runs_as_a_command():
         (["train", "--task", "tiny", "--method", "er", "--seed", "-1"], ["--seed: must be an integer >= 0, got -1"]),
         (["train", "--task", "nav", "--method", "heuristic"], ["no 'heuristic' baseline for task 'nav'"]),
         (["sweep", "--workers", "0"], ["--workers: must be an integer >= 1"]),
+        (["train", "--task", "tiny", "--method", "er", "--seed", str(2**32)], ["seed must be at most 2**32 - 1"]),
+        (["train", "--task", "offroad_proxy", "--method", "er"], ["the proxy needs the finished run offroad/er/seed0"]),
+        (["sweep", "--progress-every", "-5"], ["--progress-every: must be a finite number >= 0, got -5"]),
+        (["sweep", "--progress-every", "nan"], ["--progress-every: must be a finite number >= 0, got nan"]),
+        (["status", "--data", "/nonexistent"], ["--data /nonexistent: no such folder"]),
     ],
 )
 def test_bad_names_exit_non_zero_list_the_known_values_and_leave_no_folders(tmp_path, capsys, argv, expect):
@@ -104,6 +109,7 @@ def test_the_python_api_refuses_bad_jobs_before_making_folders(tmp_path):
         (Job("moon", "er", 0), "unknown task 'moon'; known tasks are nav, offroad, tiny"),
         (Job("tiny", "xyz", 0), "unknown method 'xyz'; known methods are er, rr, rtw"),
         (Job("tiny", "er", -3), "seed must be an integer >= 0, got -3"),
+        (Job("tiny", "er", 2**32), r"seed must be at most 2\*\*32 - 1 = 4294967295 \(NumPy's seeds\), got 4294967296"),
     ]:
         with pytest.raises(ValueError, match=match):
             run_job("smoke", job, tmp_path)
@@ -112,6 +118,48 @@ def test_the_python_api_refuses_bad_jobs_before_making_folders(tmp_path):
     assert list(tmp_path.iterdir()) == []
     method_option = subcommands()[1]["train"]._option_string_actions["--method"]
     assert set(method_option.choices) == set(METHODS) | set(CONTROLLER_METHODS)
+
+
+def test_the_largest_seed_seeds_every_weight_source():
+    from rtw import envs
+    from rtw.runconfig import RunConfig
+    from rtw.training import make_weight_source
+
+    for method in METHODS:  # the teacher's seed is the run's + 1, wrapped into NumPy's range
+        make_weight_source(RunConfig(task="tiny", method=method, seed=2**32 - 1), envs.reward_spec("tiny"))
+    with pytest.raises(ValueError, match=r"seed must be in \[0, 2\*\*32 - 1 = 4294967295\], got 4294967296"):
+        RunConfig(task="tiny", seed=2**32)
+
+
+def test_training_refuses_bad_env_overrides_before_making_its_folder(tmp_path):
+    from rtw.runconfig import RunConfig
+    from rtw.training import train
+
+    with pytest.raises(ValueError, match="NavConfig.n_beams must be > 0, got 0"):
+        train(RunConfig(task="nav", env={"n_beams": 0}), tmp_path / "run")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("table", "expect"),
+    [
+        ("[nav.env]\nn_beams = 0", "profile 'bad', [nav.env]: NavConfig.n_beams must be > 0, got 0"),
+        ("[nav.env]\nn_beam = 36", "profile 'bad', [nav.env]: unknown NavConfig field(s): ['n_beam']"),
+        ("[tiny.env]\nmax_step = 1.0", "'max_step' is now 'max_step_m'"),
+        ("[proxy]\nenv = { max_time_s = -1 }", "profile 'bad', [proxy]: OffroadConfig.max_time_s must be > 0"),
+    ],
+)
+def test_a_bad_env_override_is_refused_before_any_folder_is_made(tmp_path, capsys, table, expect):
+    profile, out = tmp_path / "bad.toml", tmp_path / "runs"
+    profile.write_text(f'extends = "smoke"\n{table}\n')
+    task = {"[nav": "nav", "[tin": "tiny", "[pro": "offroad_proxy"}[table[:4]]
+    for argv in (
+        ["train", "--task", task, "--method", "er", "--no-progress"],
+        ["sweep", "--tasks", task, "--methods", "er", "--data", str(tmp_path / "data")],
+    ):
+        code, _, err = run([*argv, "--profile", str(profile), "--out", str(out)], capsys)
+        assert code == 2 and expect in err and len(err.strip().splitlines()) == 1, err
+        assert not out.exists()
 
 
 def test_summaries_are_strict_json_with_null_for_undefined(tmp_path, capsys):
@@ -159,7 +207,7 @@ def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys,
     (tmp_path / "landscape").mkdir()  # a folder here without profiles does not hide rtw/profiles/landscape
     names = profile_names("landscape")
     assert len(names) >= 6 and all(Path(n).parent.name == "landscape" and Path(n).is_absolute() for n in names)
-    code, out, _ = run(["status", "--profile", "landscape", "--out", "runs", "--data", "data"], capsys)
+    code, out, _ = run(["status", "--profile", "landscape", "--out", "runs"], capsys)  # no data/ here: none counted
     lines = out.splitlines()
     assert code == 0 and lines[-1] == f"missing={5 * len(names)}"
     assert "missing      nav_landscape_c0_p0_s1: nav/er/seed0" in lines
@@ -178,3 +226,42 @@ def test_sweep_skip_committed_trains_and_counts_only_what_data_lacks(tmp_path, c
     assert f"sweep mine: leaving out 1 runs committed in {data}/" in stdout
     assert "1/1" in err and "2/2" not in err  # the progress bar counts the one run trained
     assert [job_state(Job("tiny", "er", seed), out, "mine") for seed in (0, 1)] == ["missing", "done"]
+
+
+def test_output_paths_that_cannot_be_written_are_refused_before_any_work(tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    train = ["train", "--task", "tiny", "--method", "er", "--profile", "smoke", "--no-progress"]
+    student = str(tmp_path / "not_run_yet")  # the paths are checked first: no evaluation is even looked for
+    for argv, expect in [
+        ([*train, "--out", str(a_file)], f"--out {a_file}: {a_file} is a file, not a folder"),
+        (["sweep", "--profile", "smoke", "--out", f"{a_file}/runs"], f"--out {a_file}/runs: {a_file} is a file"),
+        (["collect", "--profile", "smoke", "--data", str(a_file)], f"--data {a_file}: {a_file} is a file"),
+        (["figures", "--figures", str(a_file)], f"--figures {a_file}: {a_file} is a file"),
+        (["evaluate", student, "--json-out", f"{tmp_path}/no/r.json"], f"its folder {tmp_path}/no does not exist"),
+        (["evaluate", student, "--json-out", f"{a_file}/r.json"], f"its folder {a_file} is a file, not a folder"),
+        (["evaluate", student, "--json-out", str(tmp_path)], f"--json-out {tmp_path} is a folder, not a file"),
+    ]:
+        code, out, err = run(argv, capsys)
+        assert code == 2 and err.startswith(f"rtw {argv[0]}: error: ") and expect in err, err
+        assert len(err.splitlines()) == 1 and out == "", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_a_corrupt_run_file_is_named(tmp_path, capsys):
+    from rtw.experiments import load_profile
+    from rtw.results import final_table
+    from rtw.runfiles import write_json
+
+    folder = Job("tiny", "er", 0).folder(tmp_path, "smoke")
+    folder.mkdir(parents=True)
+    write_json(folder / "config.json", load_profile("smoke").saved_config("tiny", "er", 0))
+    (folder / "eval.json").write_text('{"summary": ')  # a finished run whose result was cut short
+    train = ["train", "--task", "tiny", "--method", "er", "--profile", "smoke", "--out", str(tmp_path)]
+    code, _, err = run(train, capsys)
+    assert code == 2 and err.startswith(f"rtw train: error: {folder}/eval.json is corrupt: not valid JSON"), err
+    with pytest.raises(ValueError, match=f"{folder}/eval.json is corrupt"):
+        final_table(tmp_path, "smoke")
+    (folder / "config.json").write_bytes(b"\xff\xfe")
+    code, _, err = run(train, capsys)
+    assert code == 2 and err.startswith(f"rtw train: error: {folder}/config.json is corrupt"), err

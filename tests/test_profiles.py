@@ -118,3 +118,35 @@ def test_misspecified_profile_changes_only_the_safety_term():
             "safety_mode": "time",
             "safety_coef": 10.0,
         }
+
+
+@pytest.mark.parametrize(
+    ("text", "name"),
+    [("[navv]\nn_steps = 4\n", "navv"), ("bogus_key = 3\n", "bogus_key"), ("[sweeps]\nseeds = [0]\n", "sweeps")],
+)
+def test_an_unknown_top_level_key_or_table_is_refused_by_name(tmp_path, text, name):
+    path = tmp_path / "typo.toml"
+    path.write_text('extends = "smoke"\n' + text)
+    with pytest.raises(ValueError, match=rf"profile file {path}: unknown top-level keys or tables: \['{name}'\]"):
+        load_profile(path)
+    (tmp_path / "base.toml").write_text(text)  # in a file that another extends: named as well
+    path.write_text('extends = "base.toml"\n')
+    with pytest.raises(ValueError, match=rf"base.toml: unknown top-level keys or tables: \['{name}'\]"):
+        load_profile(path)
+
+
+@pytest.mark.parametrize(
+    ("table", "expect"),
+    [
+        ('[nav.student]\nlearning_rate = "fast"', "[nav]: student learning_rate must be of type float, got 'fast'"),
+        ("[nav]\ntotal_timesteps = 2.5e4", "[nav]: total_timesteps must be of type int, got 25000.0"),
+        ("[nav.teacher]\nnet_arch = [64, true]", "[nav]: teacher net_arch must be of type list[int], got [64, True]"),
+        ('[nav.eval]\nmax_envs = "4"', "[nav]: eval max_envs must be of type int, got '4'"),
+    ],
+)
+def test_a_value_of_the_wrong_type_is_refused_naming_the_field_and_its_type(tmp_path, table, expect):
+    path = tmp_path / "typed.toml"
+    path.write_text(f'extends = "smoke"\n{table}\n')
+    with pytest.raises(ValueError) as info:
+        load_profile(path)
+    assert str(info.value) == f"profile 'typed', {expect}"
