@@ -32,7 +32,7 @@ from rtw.profile import (
     validate_job,
 )
 from rtw.runconfig import METHODS
-from rtw.runfiles import read_json, write_json
+from rtw.runfiles import defined, read_json, write_json
 from rtw.sweep_progress import LOG_NAME, SweepMonitor
 from rtw.training import train
 
@@ -158,7 +158,7 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
         "method": job.method,
         "seed": job.seed,
         "success_rate": s["success_rate"],
-        "time_s": s.get("time_s"),  # NaN when no episode succeeded: JSON null once written or printed
+        "time_s": defined(s.get("time_s")),  # None (JSON null) when no episode succeeded
         "wall_s": wall_s,
     }
 

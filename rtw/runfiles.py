@@ -44,10 +44,11 @@ def write_json(path: Path, obj: Any) -> None:
 def strict_json(obj: Any, indent: int | None = None, sort_keys: bool = False) -> str:
     """``obj`` as strict JSON: NumPy scalars and arrays as numbers and lists, NaN and infinities
     (undefined values: a mean over no episodes) as ``null``, which every JSON parser accepts."""
-    return json.dumps(_defined(obj), indent=indent, sort_keys=sort_keys, allow_nan=False)
+    return json.dumps(defined(obj), indent=indent, sort_keys=sort_keys, allow_nan=False)
 
 
-def _defined(x: Any) -> Any:
+def defined(x: Any) -> Any:
+    """``x`` with NumPy types as Python ones and NaN or infinite floats (undefined) as ``None``."""
     if isinstance(x, np.ndarray):
         x = x.tolist()
     elif isinstance(x, np.generic):
@@ -55,9 +56,9 @@ def _defined(x: Any) -> Any:
     if isinstance(x, float):
         return x if math.isfinite(x) else None
     if isinstance(x, dict):
-        return {k: _defined(v) for k, v in x.items()}
+        return {k: defined(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_defined(v) for v in x]
+        return [defined(v) for v in x]
     if x is None or isinstance(x, str | int | bool):
         return x
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")

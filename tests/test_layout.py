@@ -20,7 +20,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
         ("rtw.weights", "rtw.runconfig", "rtw.ppo", "rtw.teacher", "rtw.controllers", "rtw.episodes", "rtw.mppi"),
     ),
     ("training", ("rtw.runfiles", "rtw.checkpoints", "rtw.student", "rtw.training", "rtw.policies")),
-    ("evaluate/results", ("rtw.evaluate", "rtw.results", "rtw.proxy", "rtw.calibration")),
+    (
+        "evaluate/results",
+        ("rtw.evaluate", "rtw.results", "rtw.proxy", "rtw.calibration", "rtw.term_shares", "rtw.video"),
+    ),
     ("experiments", ("rtw.profile", "rtw.experiments", "rtw.sweep_progress", "rtw.parking")),
     ("report", ("rtw.report", "rtw.figures")),
     ("cli", ("rtw.notebooks", "rtw.cli", "rtw.__main__")),

@@ -16,6 +16,7 @@ from rtw.evaluate import evaluate_trained
 from rtw.experiments import load_profile
 from rtw.policies import evaluate_student, export_student, load_student, read_grids, rollout_nav, shipped_students
 from rtw.results import collect
+from rtw.runfiles import strict_json
 from rtw.training import train
 
 
@@ -35,7 +36,7 @@ def test_exported_student_acts_as_the_checkpoint_and_replays_its_final_evaluatio
     (tmp_path / "config.json").write_text((tiny_run.dir / "config.json").read_text())
     result = evaluate_trained(tmp_path)
     final = json.loads((tiny_run.dir / "eval.json").read_text())["summary"]
-    assert json.dumps(result["summary"], sort_keys=True) == json.dumps(final, sort_keys=True)  # NaN == NaN
+    assert json.loads(strict_json(result["summary"])) == final  # undefined (NaN) values are null in the file
     mtime = (tmp_path / "policy.zip").stat().st_mtime_ns
     export_student(tiny_run.dir / "checkpoint.pt", tmp_path)  # same student: the file is left alone
     assert (tmp_path / "policy.zip").stat().st_mtime_ns == mtime

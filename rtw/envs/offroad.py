@@ -45,10 +45,8 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import hashlib
 import os
 import sys
-import tempfile
 from collections import OrderedDict
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -62,6 +60,7 @@ from pybullet_utils import bullet_client
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from rtw.envs.offroad_config import OffroadConfig
+from rtw.envs.racecar import STEERING, WHEEL_RADIUS, WHEELS, racecar_urdf
 from rtw.envs.terrain import Terrain
 from rtw.rewards import RewardSpec
 from rtw.vehicle_numpy import VehicleParams
@@ -85,41 +84,6 @@ METRICS: tuple[str, ...] = (
 EVAL_INSTANCES = 30
 EVAL_POOL = 10_000
 """Instances of the eval split drawn when ``instances=None`` (the full held-out set is the first 30)."""
-
-WHEELS = ("left_rear_wheel_joint", "right_rear_wheel_joint", "left_front_wheel_joint", "right_front_wheel_joint")
-STEERING = ("left_steering_hinge_joint", "right_steering_hinge_joint")
-"""Joint names of the racecar URDF (their indices depend on ``merge_fixed_links``)."""
-WHEEL_RADIUS = 0.05
-CHASSIS_BOX = ((0.1625, 0.0, 0.0), (0.405, 0.20, 0.06))
-"""Collision box of the chassis link (centre and size, metres, chassis frame): the bounds of
-``racecar/meshes/chassis.STL`` (x -0.04 to 0.365, y ±0.10, z ±0.03); the chassis frame is at the
-wheel axles (5 cm above flat ground), so the box's underside is ~2 cm above it."""
-
-
-def racecar_urdf(body_collision: bool) -> str:
-    """Path of the racecar URDF: ``pybullet_data``'s, or a copy whose chassis link has a collision
-    box (:data:`CHASSIS_BOX`) and whose mesh paths are absolute, written once per machine."""
-    src = os.path.join(pybullet_data.getDataPath(), "racecar", "racecar.urdf")
-    if not body_collision:
-        return "racecar/racecar.urdf"
-    with open(src) as fh:
-        text = fh.read()
-    (cx, cy, cz), (sx, sy, sz) = CHASSIS_BOX
-    box = (
-        f'    <collision>\n      <origin rpy="0 0 0" xyz="{cx} {cy} {cz}"/>\n'
-        f'      <geometry>\n        <box size="{sx} {sy} {sz}"/>\n      </geometry>\n    </collision>\n'
-    )
-    visual_end = text.index("</visual>", text.index('<link name="chassis">')) + len("</visual>\n")
-    text = text[:visual_end] + box + text[visual_end:]
-    text = text.replace('filename="meshes/', f'filename="{os.path.dirname(src)}/meshes/')
-    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
-    path = os.path.join(tempfile.gettempdir(), f"rtw-racecar-body-{digest}.urdf")
-    if not os.path.exists(path):
-        tmp = f"{path}.{os.getpid()}.tmp"
-        with open(tmp, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    return path
 
 
 @dataclass(frozen=True)

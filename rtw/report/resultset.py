@@ -88,7 +88,7 @@ def folders_label(root: str | Path, folders: list[Path]) -> str:
         seeds.add(int(seed.removeprefix("seed")))
         path = Path(folder) / "provenance.json"
         if path.exists():
-            p = json.loads(path.read_text())
+            p = read_json(path)
             prov_rows.append(
                 {
                     "git_commit": p.get("git_commit", ""),
