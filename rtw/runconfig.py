@@ -142,6 +142,11 @@ class TeacherConfig:
     """Factor applied to the reward entries ``(p, r)`` of the state; the state is clipped to ±10."""
     episode_length: int | None = None
     """Teacher episode length in iterations; ``None`` = one continuing episode for the whole run."""
+    center_weights: bool = False
+    """Beyond the paper: hold ``w - 0.5`` instead of ``w`` in the state. The weights are then no
+    always-positive input the critic can use as a bias while it learns a positive return, which
+    makes ``V`` rise with ``w`` and, through the bootstrap ``γ V(s_t+1)`` (``s_t+1`` holds
+    ``w_t``), credits larger weights whatever the reward (docs/decisions.md, "The teacher's drift")."""
 
     def __post_init__(self) -> None:
         check_types(self, "teacher ")

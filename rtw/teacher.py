@@ -44,7 +44,7 @@ from rtw.runconfig import TEACHER_REWARDS, TeacherConfig
 from rtw.shaping import IterationStats
 from rtw.weights import WeightSource
 
-__all__ = ["TEACHER_REWARDS", "Teacher", "TeacherConfig", "action_to_weights"]
+__all__ = ["TEACHER_REWARDS", "Teacher", "TeacherConfig", "action_to_weights", "teacher_drift"]
 
 
 class _SpacesOnly(gym.Env):
@@ -100,7 +100,8 @@ class Teacher(WeightSource):
         with th.no_grad():
             self.model.policy.action_net.bias.fill_(2.0 * cfg.initial_weight - 1.0)
         # initial history: weights at their initial mean, no reward yet
-        first = np.concatenate([np.full(n_aux, cfg.initial_weight), np.zeros(n_aux + 1)])
+        self._w_offset = 0.5 if cfg.center_weights else 0.0
+        first = np.concatenate([np.full(n_aux, cfg.initial_weight - self._w_offset), np.zeros(n_aux + 1)])
         self.frames: deque[np.ndarray] = deque([first] * cfg.history, maxlen=cfg.history)
         self.pending: dict[str, Any] | None = None  # transition waiting for its reward
         self.current: dict[str, Any] | None = None  # transition of the running iteration
@@ -156,6 +157,7 @@ class Teacher(WeightSource):
         weights = action_to_weights(self.current["action"])
         frame = np.concatenate([weights, [stats.primary_mean], stats.aux_means]).astype(np.float64)
         frame[self.n_aux :] *= cfg.state_scale
+        frame[: self.n_aux] -= self._w_offset
         self.frames.append(frame)
         self.episode_step += 1
         if cfg.episode_length is not None and self.episode_step >= cfg.episode_length:
@@ -262,3 +264,41 @@ class Teacher(WeightSource):
         self.episode_step = state["episode_step"]
         self.episode_start = state["episode_start"]
         self.last_train_stats = state["last_train_stats"]
+
+
+def teacher_drift(
+    n_aux: int = 3,
+    seed: int = 0,
+    decisions: int = 400,
+    reward: str = "constant",
+    hide_weights: bool = False,
+    **config: Any,
+) -> np.ndarray:
+    """Drift of the teacher's mean weights on a success rate that ignores them (a diagnostic).
+
+    The success rate is 0.7 (``reward="constant"``) or rises 0.3 -> 0.9 (``"rising"``), plus noise of
+    std 0.036; auxiliary means 0.1 ± 0.01. ``hide_weights`` sets the weight entries of every state to
+    0 (the critic cannot see them). ``config``: :class:`TeacherConfig` fields over Table I's nav
+    teacher. Returns, per weight, the mean weight of the last tenth of decisions minus the first's.
+    """
+    if reward not in ("constant", "rising"):
+        raise ValueError(f"reward must be 'constant' or 'rising', got {reward!r}")
+    base = dict(n_steps=10, learning_rate=3e-4, n_epochs=10, gamma=0.9, reward="success_rate", reward_scale=1.0)
+    teacher = Teacher(n_aux, TeacherConfig(**{**base, **config}), seed=seed)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 4242]))
+    means = []
+    for i in range(decisions):
+        teacher.ask()
+        if hide_weights:
+            teacher.current["obs"][:n_aux] = 0.0
+        success = (0.7 if reward == "constant" else 0.3 + 0.6 * i / decisions) + rng.normal(0, 0.036)
+        aux = 0.1 + rng.normal(0, 0.01, n_aux)
+        teacher.tell(IterationStats(0.0, aux, 100, 4, float(success), 0.0, 1.0))
+        if hide_weights:
+            teacher.frames[-1][:n_aux] = 0.0
+        with th.no_grad():
+            dist = teacher.model.policy.get_distribution(th.as_tensor(teacher.observation()[None]))
+            means.append(action_to_weights(dist.distribution.mean.numpy()[0]))
+    m = np.array(means)
+    tenth = max(decisions // 10, 1)
+    return m[-tenth:].mean(0) - m[:tenth].mean(0)

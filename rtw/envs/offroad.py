@@ -1,9 +1,10 @@
 """Off-road mobility on vertically challenging terrain (paper, section IV-A), on PyBullet.
 
-A 1/10-scale car (``racecar/racecar.urdf`` from ``pybullet_data``: wheelbase 0.325 m, wheel radius
-0.05 m) drives from a spawn pad to a goal ~10 m away across a procedural heightfield
-(:mod:`rtw.envs.terrain`) with slopes, roughness and rocks, without rolling over or getting stuck.
-Each env owns one PyBullet client in ``p.DIRECT`` mode (GUI only on request).
+A 1/10-scale car (:mod:`rtw.envs.racecar`) drives from a spawn pad to a goal 24-28 m away (the
+rock-field terrain; 8-10 m on ``hills_v1``) across a procedural heightfield (:mod:`rtw.envs.terrain`)
+without rolling over or getting stuck. With ``body_collision`` its chassis collides too (~2 cm ground
+clearance); without it only the wheels and the sensor boxes on top do. One PyBullet client per env
+in ``p.DIRECT`` mode (GUI only on request).
 
 Control at 10 Hz (``control_dt`` = 0.1 s) over ``physics_hz`` physics steps; action
 ``Box(-1, 1, (2,))``: ``steer = a0 * max_steer`` (rad, front wheels, position-controlled) and
@@ -12,20 +13,20 @@ Actions are clipped to [-1, 1]; a NaN or inf action raises ``ValueError`` naming
 
 Observation (float32, flat): the elevation patch in the vehicle frame (heights relative to the
 ground under the car, metres, clipped to ``±patch_clip_m``; ``patch_shape`` points over
-``patch_forward_m`` × ``patch_lateral_m``), goal position in the vehicle's heading frame divided by
-``goal_scale_m`` (clipped to ±4), roll and pitch (rad), forward speed / ``v_max``, last action.
+``patch_forward_m`` × ``patch_lateral_m``, then the optional far patch), goal position in the
+vehicle's heading frame / ``goal_scale_m`` (clipped to ±4), roll and pitch (rad), forward speed /
+``v_max``, last action, and with ``obs_body_rates`` the body rates and lateral/vertical velocity.
 
-Reward terms (``info["reward_<term>"]``, coefficients of the paper, the env's reward is their sum):
+Reward terms (``info["reward_<term>"]``, the paper's values; the env's reward is their sum):
 
 - ``goal``: +1000 on the step that reaches the goal (within ``goal_radius_m``);
 - ``progress``: +5 per metre of distance to the goal gained during the step (negative when receding);
-- ``speed``: +1 × (forward speed clipped to [0, v_max]) / v_max, **per second** of driving;
-- ``stall``: -0.5 per second while the step's progress rate is below ``stall_speed_mps``;
-- ``tilt``: -0.5 per second while |roll| or |pitch| exceeds ``tilt_threshold_deg``.
+- ``speed``: +1 × (forward speed clipped to [0, v_max]) / v_max;
+- ``stall``: -0.5 while the step's progress rate is below ``stall_speed_mps``;
+- ``tilt``: -0.5 while |roll| or |pitch| exceeds ``tilt_threshold_deg``;
 
-"Per second" terms are multiplied by the control period (0.1 s) on every step, so that their sum
-over an episode does not depend on the control rate, and circling for the speed term (at most
-+0.1 per step) never pays against progress (+2 per step at 4 m/s straight at the goal).
+speed, stall and tilt on every control step (``aux_per = "step"``) or per second of driving
+(``"second"``, × 0.1 s per step: the rock-field quick runs). See ``docs/decisions.md``.
 
 Episode ends at the goal (success), at a rollover (body up-axis tilted beyond ``rollover_deg``),
 when stuck (the best distance to the goal has not improved by ``stuck_progress_m`` for
@@ -35,7 +36,7 @@ when stuck (the best distance to the goal has not improved by ``stuck_progress_m
 Physics: 100 Hz (10 substeps per control step, 10 solver iterations), wheels with soft contacts
 (stiffness 1e4 N/m, damping 2e2 N·s/m) and smooth implicit cylinders (``URDF_USE_IMPLICIT_CYLINDER``;
 the default mesh wheels are polygons), and a 5 cm collision margin on the heightfield, which rounds
-its triangle edges. Measured here (``benchmarks/offroad_env.py`` and issue 4): at 4 m/s on flat
+its triangle edges. Measured (``benchmarks/offroad_env.py``, ``docs/benchmarks.md``): at 4 m/s on flat
 terrain the p99 tilt noise is ~1.3 deg, against ~4 deg without the margin and 7-8 deg with mesh
 wheels; 240 Hz would cost ~2.4x the CPU time. The contact surface lies ``terrain_margin_m`` above
 the NumPy terrain; slopes, roll and pitch are unaffected.

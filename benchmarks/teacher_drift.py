@@ -1,0 +1,63 @@
+"""The RTW teacher alone, on a reward that ignores its weights: does its policy drift anyway?
+
+Drives :class:`rtw.teacher.Teacher` through ``ask`` / ``tell`` with synthetic iteration statistics:
+a success rate of 0.7 (``constant``) or rising 0.3 -> 0.9 over the run (``rising``), plus Gaussian
+noise of std 0.036 (the nav success rate's residual noise), auxiliary means 0.1 ± 0.01, whatever the
+weights; Table I's nav teacher (10 transitions per update, 10 epochs, lr 3e-4, γ 0.9, reward lag 1)
+for 400 decisions. Drift = the policy's mean weight over the last tenth minus the first tenth, per
+weight position, mean ± std over the seeds, and how many seeds rose. Settings: the paper's state,
+the weights held centred (``center_weights``), the weights hidden from the state (a diagnostic: set
+to a constant in every frame), and γ = 0 (no bootstrap).
+
+    python benchmarks/teacher_drift.py [--seeds 16] [--decisions 400]
+
+Last stdout line: JSON ``{setting: {"drift_mean": [...], "drift_std": [...], "seeds_up": [...]}}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from rtw.teacher import teacher_drift  # noqa: E402
+
+SETTINGS = {
+    "paper K=3": dict(n_aux=3),
+    "paper K=4": dict(n_aux=4),
+    "paper K=3, rising reward": dict(n_aux=3, reward="rising"),
+    "center_weights K=3": dict(n_aux=3, center_weights=True),
+    "center_weights K=4": dict(n_aux=4, center_weights=True),
+    "center_weights K=3, rising reward": dict(n_aux=3, reward="rising", center_weights=True),
+    "weights hidden K=3": dict(n_aux=3, hide_weights=True),
+    "gamma 0 K=3": dict(n_aux=3, gamma=0.0),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=16)
+    ap.add_argument("--decisions", type=int, default=400)
+    args = ap.parse_args()
+    out = {}
+    for name, kw in SETTINGS.items():
+        d = np.array([teacher_drift(seed=s, decisions=args.decisions, **kw) for s in range(args.seeds)])
+        out[name] = {
+            "drift_mean": d.mean(0).round(3).tolist(),
+            "drift_std": d.std(0).round(3).tolist(),
+            "seeds_up": (d > 0).sum(0).tolist(),
+        }
+        print(
+            f"{name}: drift {out[name]['drift_mean']} ± {out[name]['drift_std']}, "
+            f"seeds up {out[name]['seeds_up']} of {args.seeds}",
+            flush=True,
+        )
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
