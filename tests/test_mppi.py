@@ -448,3 +448,23 @@ def test_local_costmap_remembers_the_last_scans_only():
     grid = cm.update(scan(1.0))  # the first scan's return at x = 1 has left the memory
     near_first = NavCost(grid, NavCostWeights(geodesic=False)).lookup(np.array([[1.0, 0.0]]))[0]
     assert near_first[0] == pytest.approx(0.5, abs=0.08)  # the nearest return now: (1.5, 0)
+
+
+def test_offroad_cost_sees_a_rock_under_the_chassis_only_when_the_body_collides():
+    """High-centring: a ridge between the wheels, 10 cm tall, under the chassis of a state on it."""
+    from types import SimpleNamespace
+
+    from rtw.envs.terrain import Terrain
+    from rtw.mppi.offroad import OffroadCost
+
+    ridge = Terrain.from_function(lambda x, y: 0.10 * ((np.abs(x - 1.0) < 0.15) & (np.abs(y) < 0.004)), 8.0, 0.01)
+    view = dict(terrain=ridge, goal=(3.5, 0.0), goal_radius=1.0, v_max=4.0, tilt_threshold_rad=0.6)
+    states = np.array([[[0.85, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0]]])  # on the ridge, on flat ground
+    on_body = OffroadCost(SimpleNamespace(**view, body_collision=True), 0.325)
+    assert on_body.body
+    np.testing.assert_allclose(on_body._high_centred(states)[0], [1.0, 0.0])
+    controls = np.zeros((1, 2, 2))
+    without = OffroadCost(SimpleNamespace(**view, body_collision=False), 0.325)
+    assert not without.body
+    extra = on_body(states[:, :1], controls[:, :1]) - without(states[:, :1], controls[:, :1])
+    assert extra[0] == pytest.approx(on_body.w.body)

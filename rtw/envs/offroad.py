@@ -44,12 +44,9 @@ the NumPy terrain; slopes, roll and pitch are unaffected.
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import os
-import sys
 from collections import OrderedDict
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,7 +58,7 @@ from pybullet_utils import bullet_client
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from rtw.envs.offroad_config import OffroadConfig
-from rtw.envs.racecar import STEERING, WHEEL_RADIUS, WHEELS, racecar_urdf
+from rtw.envs.racecar import STEERING, WHEEL_RADIUS, WHEELS, c_stdout_silenced, racecar_urdf
 from rtw.envs.terrain import Terrain
 from rtw.rewards import RewardSpec
 from rtw.vehicle_numpy import VehicleParams
@@ -95,7 +92,8 @@ class OffroadPlannerView:
     ZYX Euler angles ``(roll, pitch, yaw)`` in rad; ``speed`` the signed forward speed (m/s);
     ``goal`` ``(x, y)`` metres; the car reaches it within ``goal_radius`` metres. Actions map to
     ``steer = a0 * max_steer`` (rad) and ``speed_cmd = (a1 + 1) * v_max / 2`` (m/s), applied for
-    ``dt`` seconds. ``vehicle_params`` are the identified defaults of :mod:`rtw.vehicle`.
+    ``dt`` seconds. ``vehicle_params`` are the identified defaults of :mod:`rtw.vehicle`;
+    ``body_collision`` whether the chassis collides (~2 cm clearance), as the env's config says.
     """
 
     terrain: Terrain
@@ -108,30 +106,12 @@ class OffroadPlannerView:
     dt: float
     tilt_threshold_rad: float
     vehicle_params: VehicleParams = field(default_factory=VehicleParams)
+    body_collision: bool = False
 
     @property
     def state(self) -> np.ndarray:
         """The vehicle-model state ``(x, y, yaw, v)`` of :mod:`rtw.vehicle`, shape (4,)."""
         return np.array([self.pose[0], self.pose[1], self.pose[5], self.speed])
-
-
-@contextlib.contextmanager
-def _c_stdout_silenced() -> Iterator[None]:
-    """Send file descriptor 1 to /dev/null for the block (output of C extensions, not Python's)."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured): nothing to silence
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), fd)
-            yield
-    finally:
-        os.dup2(saved, fd)
-        os.close(saved)
 
 
 class OffroadEnv(gym.Env):
@@ -180,7 +160,7 @@ class OffroadEnv(gym.Env):
         self.observation_space = gym.spaces.Box(low, -low, dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
-        with _c_stdout_silenced():  # PyBullet's C code prints "argv[0]=" on every connect
+        with c_stdout_silenced():  # PyBullet's C code prints "argv[0]=" on every connect
             self._p = bullet_client.BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
         self._cid = self._p._client  # raw client id for the hot path (BulletClient wraps every call)
         self._p.setAdditionalSearchPath(pybullet_data.getDataPath())
@@ -463,6 +443,7 @@ class OffroadEnv(gym.Env):
             dt=c.control_dt,
             tilt_threshold_rad=float(np.deg2rad(c.tilt_threshold_deg)),
             vehicle_params=VehicleParams(),
+            body_collision=c.body_collision,
         )
 
     def render_rgb(self) -> np.ndarray:

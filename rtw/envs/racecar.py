@@ -1,11 +1,15 @@
 """The car of the off-road task: PyBullet's ``racecar/racecar.urdf`` (a 1/10-scale car, wheelbase
-0.325 m, wheel radius 0.05 m), its joint names, and the copy of it whose body collides."""
+0.325 m, wheel radius 0.05 m), its joint names, the copy of it whose body collides, and a guard for
+the C output PyBullet prints when a client connects."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+import sys
 import tempfile
+from collections.abc import Iterator
 
 import pybullet_data
 
@@ -43,3 +47,22 @@ def racecar_urdf(body_collision: bool) -> str:
             fh.write(text)
         os.replace(tmp, path)
     return path
+
+
+@contextlib.contextmanager
+def c_stdout_silenced() -> Iterator[None]:
+    """Send file descriptor 1 to /dev/null for the block (output of C extensions, not Python's)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured): nothing to silence
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)

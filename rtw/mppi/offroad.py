@@ -45,6 +45,12 @@ class OffroadCostWeights:
     """Per unit of missing speed ``1 - v / v_max`` (keeps the car moving, as the env's speed term)."""
     steer_rate: float = 0.5
     """Per rad^2 of steering change between consecutive periods."""
+    body: float = 100.0
+    """Per step while the ground under the chassis rises above its clearance over the plane of the
+    wheels (a high-centring: the body sits on a rock), scaled by the excess up to ``2 *
+    body_clearance_m``. Only when the view says the body collides (``body_collision``)."""
+    body_clearance_m: float = 0.02
+    """The chassis' ground clearance (m): the racecar's chassis box is 2 cm above the wheel plane."""
 
 
 class OffroadCost:
@@ -74,6 +80,8 @@ class OffroadCost:
         self.wheelbase = float(wheelbase)
         self.steer_prev = 0.0
         terrain = view.terrain
+        self.height = terrain.height
+        self.body = bool(getattr(view, "body_collision", False)) and self.w.body > 0
         # called on (K * T, 4) states: a view when the rollout is component-major
         self.roll_pitch = roll_pitch or (lambda st: terrain.roll_pitch(st[:, 0], st[:, 1], st[:, 2]))
 
@@ -108,6 +116,8 @@ class OffroadCost:
             + w.speed * np.maximum(1.0 - v * (1.0 / self.v_max), 0.0)
             + w.steer_rate * (dsteer * dsteer)
         )
+        if self.body:
+            step = step + w.body * self._high_centred(states)
         step *= active
         n_over = np.maximum(first_reach - first_over, 0)  # steps from the first rollover on, while active
         return (
@@ -115,6 +125,25 @@ class OffroadCost:
             + w.rollover * n_over
             + w.terminal_goal * dist[:, -1].astype(np.float64) * active[:, -1]
         )
+
+    def _high_centred(self, states: np.ndarray) -> np.ndarray:
+        """Excess of the ground under the chassis over its clearance, as a fraction in [0, 1] of one
+        more clearance: the ground at 3 points on the centre line between the axles against the
+        plane through the four wheel contacts (a 0.325 m wheelbase, 0.2 m track)."""
+        x, y, yaw = (states[..., i].astype(np.float64) for i in range(3))
+        c, s_ = np.cos(yaw), np.sin(yaw)
+
+        def ground(d: float, lat: float) -> np.ndarray:
+            return self.height(x + d * c - lat * s_, y + d * s_ + lat * c)
+
+        rear = 0.5 * (ground(0.0, 0.1) + ground(0.0, -0.1))
+        front = 0.5 * (ground(self.wheelbase, 0.1) + ground(self.wheelbase, -0.1))
+        excess = np.zeros_like(rear)
+        for f in (0.25, 0.5, 0.75):
+            under = ground(f * self.wheelbase, 0.0) - (rear + f * (front - rear))
+            np.maximum(excess, under, out=excess)
+        clearance = self.w.body_clearance_m
+        return np.clip((excess - clearance) / clearance, 0.0, 1.0).astype(states.dtype)
 
 
 OFFROAD_MPPI_CONFIG = MPPIConfig(
