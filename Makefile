@@ -22,7 +22,7 @@ LAB_FLAGS ?=
 export MPLBACKEND := Agg
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: help setup test lint format figures notebooks notebooks-check lab reproduce sweep status collect park benchmarks clean
+.PHONY: help setup demo test lint format figures notebooks notebooks-check lab reproduce sweep status collect park benchmarks clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-16s %s\n", $$1, $$2}'
@@ -44,6 +44,12 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 setup: $(STAMP)  ## create .venv, install torch (CPU build unless TORCH_INDEX says otherwise), then rtw and its extras
+
+demo: $(STAMP)  ## a minute: one smoke run, every figure from data/, a GIF of a shipped navigation student (runs/demo/)
+	$(BIN)/rtw train --task nav --method er --profile smoke --out runs/demo --no-progress
+	$(BIN)/rtw figures --data data --figures runs/demo/figures
+	$(BIN)/rtw video data/quick/nav/er/seed0 --instance 92 --out runs/demo/nav.gif
+	@echo "demo: runs/demo/smoke/nav/er/seed0 (a run folder), runs/demo/figures/ (every table and plot), runs/demo/nav.gif"
 
 test: $(STAMP)  ## run the test suite (includes executing every notebook in smoke mode)
 	$(BIN)/python -m pytest
