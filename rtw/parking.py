@@ -20,6 +20,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from rtw.runfiles import same_config
+
 INFLIGHT = "_inflight"
 """The folder of ``data/`` that holds parked runs."""
 PARKED_FILES = ("config.json", "progress.csv", "provenance.json", "checkpoint.pt")
@@ -56,7 +58,7 @@ def is_current(folder: Path, config_of: ConfigOf | None) -> bool:
         expected = config_of(*_key(folder))
     except ValueError:  # the profile no longer has this run's task or method
         return False
-    return saved == json.loads(json.dumps(expected))
+    return same_config(saved, json.loads(json.dumps(expected)))
 
 
 def _started(folder: Path) -> Any:

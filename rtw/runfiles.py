@@ -77,6 +77,20 @@ def config_as_saved(cfg: RunConfig) -> dict[str, Any]:
     return json.loads(strict_json(cfg.to_dict()))
 
 
+def same_config(saved: dict[str, Any], expected: dict[str, Any]) -> bool:
+    """Whether a run's ``config.json`` (``saved``) is the config ``expected`` (:func:`config_as_saved`).
+
+    A field missing from ``saved`` counts as equal when ``expected`` holds its default: it was added
+    to rtw after the run was made, with a default that keeps what the run did (a rule for every new
+    config field), so a parked or partial run still resumes after such an addition."""
+    if saved == expected:
+        return True
+    try:
+        return config_as_saved(RunConfig(**saved)) == expected
+    except (TypeError, ValueError):
+        return False
+
+
 def read_config(run_dir: str | Path) -> RunConfig:
     """The :class:`RunConfig` saved in ``run_dir/config.json``; ``ValueError`` naming the file if it is
     corrupt or not a run's config."""

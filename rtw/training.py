@@ -36,7 +36,7 @@ from rtw.checkpoints import load_checkpoint, obs_normalizer, restore, save_check
 from rtw.controllers import PolicyController
 from rtw.rewards import RewardSpec
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
-from rtw.runfiles import atomic_write_text, config_as_saved, provenance, read_json, write_json
+from rtw.runfiles import atomic_write_text, config_as_saved, provenance, read_json, same_config, write_json
 from rtw.shaping import RewardWeighting
 from rtw.student import final_evaluation, make_student, make_student_env, periodic_evaluator
 from rtw.teacher import Teacher
@@ -161,7 +161,7 @@ class Run:
         if not config_path.exists():
             return
         saved = read_json(config_path)
-        if saved != config_as_saved(self.cfg):
+        if not same_config(saved, config_as_saved(self.cfg)):
             raise ValueError(
                 f"run folder {self.dir} holds a run with a different config; use another --out folder, "
                 "delete it, or (to train it for more steps) raise total_timesteps and pass --extend"

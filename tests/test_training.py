@@ -230,3 +230,18 @@ def test_nav_env_state_round_trip_continues_step_for_step():
     np.testing.assert_array_equal(a.instance, b.instance)
     with pytest.raises(ValueError, match="cannot load into"):
         NavigationVecEnv(**{**kw, "n_envs": 2}).load_state_dict(a.state_dict())
+
+
+def test_a_run_made_before_a_config_field_existed_still_matches_at_its_default():
+    """A field added to rtw later (e.g. StudentConfig.clip_reward) is absent from an older run's
+    config.json: at its default it still matches, so parked and partial runs resume; another value
+    does not."""
+    from rtw.runfiles import config_as_saved, same_config
+
+    cfg = RunConfig(task="tiny", method="er", seed=0, total_timesteps=1000)
+    saved = config_as_saved(cfg)
+    del saved["student"]["clip_reward"], saved["teacher"]["center_weights"]
+    assert same_config(saved, config_as_saved(cfg))
+    changed = RunConfig(task="tiny", method="er", seed=0, total_timesteps=1000, student={"clip_reward": 5.0})
+    assert not same_config(saved, config_as_saved(changed))
+    assert not same_config({"task": "tiny", "bogus": 1}, config_as_saved(cfg))
