@@ -40,7 +40,7 @@ $(STAMP): pyproject.toml
 	fi
 	@$(BIN)/python -W ignore -c "import torch; cuda = torch.version.cuda; print('torch', torch.__version__, '| CUDA', cuda or 'none (CPU build)'); \
 	  cuda and not torch.cuda.is_available() and print('torch: a CUDA', cuda, 'build on a machine without a GPU (several GB of nvidia-* packages it cannot use); for the CPU build: rm -rf $(VENV) && make setup TORCH_INDEX=$(TORCH_CPU_INDEX), or TORCH_INDEX=<a reachable mirror of it>')"
-	$(BIN)/python -m pip install -q -e ".[dev,notebooks]"
+	$(BIN)/python -m pip install -q -e ".[dev,notebooks,mujoco]"
 	touch $(STAMP)
 
 setup: $(STAMP)  ## create .venv, install torch (CPU build unless TORCH_INDEX says otherwise), then rtw and its extras

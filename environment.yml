@@ -11,4 +11,4 @@ dependencies:
   - pip:
       - --extra-index-url https://download.pytorch.org/whl/cpu
       - torch==2.13.0
-      - -e .[dev,notebooks]
+      - -e .[dev,notebooks,mujoco]

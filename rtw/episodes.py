@@ -8,7 +8,10 @@ held-out instance (map or terrain of the ``eval`` split) is played exactly once;
 - nav: success rate (%), traversal time of successful trials (s), final distance to goal of all
   trials (m), average speed of all trials (m/s);
 - offroad: success rate (%), traversal time of successful trials (s), mean and variance of the
-  absolute roll and pitch angles (degrees), pooled over every step of every trial.
+  absolute roll and pitch angles (degrees), pooled over every step of every trial;
+- a Gymnasium task (``walker``, ...; :mod:`rtw.envs.gym_tasks`): the mean over episodes of its
+  ``METRICS`` (primary return, the env's own return, each term's return, distance travelled, ...) and
+  the share of episodes that reached the time limit (``success_rate``).
 
 Training evaluates its student with it (:mod:`rtw.student`), and so do the controllers that do not
 learn (MPPI, the off-road heuristic). An ``eval.json`` holds :func:`eval_record`.
@@ -118,6 +121,8 @@ def summarize(task: str, episodes: Sequence[dict[str, float]]) -> dict[str, floa
             out[f"abs_{angle}_deg_var"] = pooled_var
         out["rollover_rate"] = mean_of("rollover")
         out["stuck_rate"] = mean_of("stuck")
+    elif task in envs.GYM_TASKS:
+        out.update({key: mean_of(key) for key in envs.GYM_TASKS[task].METRICS if key not in ("success", "time_s")})
     else:
         out["dist_to_goal_m"] = mean_of("dist_to_goal_m")
         out["avg_speed_mps"] = mean_of("avg_speed_mps")

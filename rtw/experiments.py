@@ -151,14 +151,17 @@ def run_job(
 
 
 def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, Any]:
-    """The one-line summary of a finished job from its ``eval.json`` content."""
+    """The one-line summary of a finished job from its ``eval.json`` content (with a Gymnasium task's
+    mean primary return, :mod:`rtw.envs.gym_tasks`)."""
     s = result["summary"]
+    returns = {"primary_return": defined(s["primary_return"])} if "primary_return" in s else {}
     return {
         "task": job.task,
         "method": job.method,
         "seed": job.seed,
         "success_rate": s["success_rate"],
         "time_s": defined(s.get("time_s")),  # None (JSON null) when no episode succeeded
+        **returns,
         "wall_s": wall_s,
     }
 
@@ -512,7 +515,8 @@ def _echo_result(r: dict[str, Any], echo: Any) -> dict[str, Any]:
     else:
         t = r["time_s"]
         t_txt = f"{t:.2f} s" if t is not None and t == t else "n/a"
-        echo(f"done {run}: success {100 * r['success_rate']:.1f} %, time {t_txt}, wall {r['wall_s']:.0f} s")
+        ret = f", primary return {r['primary_return']:.1f}" if r.get("primary_return") is not None else ""
+        echo(f"done {run}: success {100 * r['success_rate']:.1f} %, time {t_txt}{ret}, wall {r['wall_s']:.0f} s")
     return r
 
 

@@ -152,7 +152,7 @@ class Profile:
         out = [Job(t, m, s) for group in groups for s in self.seeds for t in self.tasks for m in group]
         out += [Job(t, m, s) for (t, m), seeds in self.extra_seeds.items() for s in seeds]
         if self.mppi:
-            out += [Job(t, "mppi", 0) for t in self.tasks if t != "tiny"]
+            out += [Job(t, "mppi", 0) for t in self.tasks if t in _CONTROLLER_TASKS["mppi"]]
             out += [Job("nav", "mppi_local", 0)] if "nav" in self.tasks else []
         if self.heuristic and "offroad" in self.tasks:
             out.append(Job("offroad", "heuristic", 0))
@@ -216,8 +216,9 @@ def load_profile(name_or_path: str | Path) -> Profile:
 
 # --- checks before anything is written ------------------------------------------------------------
 def known_tasks() -> tuple[str, ...]:
-    """Every task a job can name: the tasks of :data:`rtw.envs.TASKS` and the Table III proxy."""
-    return (*sorted(TASKS), PROXY_TASK)
+    """Every task a job can name: the tasks of :data:`rtw.envs.TASKS` (the paper's and the tiny one, then
+    the Gymnasium tasks) and the Table III proxy."""
+    return (*TASKS, PROXY_TASK)
 
 
 KNOWN_METHODS = (*METHODS, *CONTROLLER_METHODS)

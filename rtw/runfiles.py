@@ -112,7 +112,7 @@ def provenance(cfg: RunConfig) -> dict[str, Any]:
     top = git("rev-parse", "--show-toplevel")
     checkout = bool(top) and (Path(top) / "rtw").resolve() == package
     versions = {}
-    for pkg in ("rtw", "torch", "stable-baselines3", "gymnasium", "numpy", "pybullet", "casadi"):
+    for pkg in ("rtw", "torch", "stable-baselines3", "gymnasium", "numpy", "pybullet", "casadi", "mujoco"):
         try:
             versions[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:

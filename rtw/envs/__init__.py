@@ -5,6 +5,10 @@ episode-metric names it writes to ``info["metrics"]`` at episode end, Table II c
 ``EVAL_INSTANCES`` (size of the full held-out set) and ``make_vec(...)`` returning an SB3 ``VecEnv``.
 Modules are imported lazily so that ``import rtw.envs`` does not load PyBullet (nor torch). The
 Gymnasium ids (``rtw/Navigation-v0`` ...) are registered by :mod:`rtw.envs.registration`.
+
+Gymnasium envs that report their reward terms in ``info`` (``walker``: ``Walker2d-v5``,
+``halfcheetah``: ``HalfCheetah-v5``) are tasks too, each one entry of :data:`GYM_TASKS`
+(:mod:`rtw.envs.gym_tasks`): its :class:`~rtw.envs.gym_tasks.GymTask` exposes the same names.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from collections.abc import Sequence
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
+from rtw.envs.gym_tasks import GYM_TASKS, GymTask
 from rtw.rewards import RewardSpec
 
 if TYPE_CHECKING:  # importing SB3 loads torch: ``import rtw`` (Gymnasium ids) stays light
@@ -23,7 +28,9 @@ TASKS: dict[str, str] = {
     "nav": "rtw.envs.navigation",
     "offroad": "rtw.envs.offroad",
     "tiny": "rtw.envs.tiny",
+    **{name: "rtw.envs.gym_tasks" for name in GYM_TASKS},
 }
+"""Task name -> the module implementing it (the Gymnasium tasks share :mod:`rtw.envs.gym_tasks`)."""
 SPLITS = ("train", "eval")
 _CONFIGS = {
     "nav": ("rtw.envs.navigation.config", "NavConfig"),
@@ -32,10 +39,13 @@ _CONFIGS = {
 }
 
 
-def task_module(task: str) -> ModuleType:
-    """The module implementing ``task``; raises ``ValueError`` for an unknown task name."""
+def task_module(task: str) -> ModuleType | GymTask:
+    """The module implementing ``task`` (a Gymnasium task: its :class:`GymTask`, which exposes the same
+    names); raises ``ValueError`` for an unknown task name."""
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; known tasks are {sorted(TASKS)}")
+    if task in GYM_TASKS:
+        return GYM_TASKS[task]
     return importlib.import_module(TASKS[task])
 
 
@@ -46,7 +56,11 @@ def reward_spec(task: str) -> RewardSpec:
 
 def task_config(task: str, **overrides: Any) -> Any:
     """The config dataclass of ``task`` with ``overrides`` laid on its defaults, as :func:`make` builds
-    it, without building an env: an unknown name raises ``TypeError``, a bad value ``ValueError``."""
+    it, without building an env: an unknown name raises ``TypeError``, a bad value ``ValueError``. A
+    Gymnasium task's config is the dict of its ``make`` kwargs (:meth:`GymTask.config`, which builds the
+    env once to check the values)."""
+    if task in GYM_TASKS:
+        return GYM_TASKS[task].config(**overrides)
     if task not in _CONFIGS:
         raise ValueError(f"unknown task {task!r}; known tasks are {sorted(TASKS)}")
     module, name = _CONFIGS[task]
@@ -63,7 +77,7 @@ def make(
 ) -> VecEnv:
     """Build ``n_envs`` copies of ``task`` as one SB3 ``VecEnv``.
 
-    :param task: ``"nav"``, ``"offroad"`` or ``"tiny"``.
+    :param task: ``"nav"``, ``"offroad"``, ``"tiny"`` or a Gymnasium task of :data:`GYM_TASKS`.
     :param n_envs: number of parallel environments.
     :param seed: seed of the instance stream (maps/terrains) and of the envs' noise.
     :param split: ``"train"`` or ``"eval"``; the two draw instances from disjoint seed ranges.

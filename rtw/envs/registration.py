@@ -8,6 +8,9 @@ id                         env                                             ``mak
 ``rtw/TinyCorridor-v0``    :class:`TinyCorridorEnv` (one tiny corridor)    :class:`TinyConfig` fields
 =========================  ==============================================  ===========================
 
+The Gymnasium tasks of :data:`rtw.envs.GYM_TASKS` (``walker``, ``halfcheetah``) are Gymnasium's own ids
+(``Walker2d-v5``, ...), registered by Gymnasium: :data:`IDS` names them, nothing is registered here.
+
 Every id also takes ``split`` (``"train"`` or ``"eval"``, disjoint instance streams) and
 ``render_mode``; navigation and off-road take ``instances`` (fixed instance indices played in turn),
 off-road ``gui``. Config fields are passed through unchanged to the task's config, so a field added
@@ -26,10 +29,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from rtw.envs.gym_tasks import GYM_TASKS
+
 IDS: dict[str, str] = {
     "nav": "rtw/Navigation-v0",
     "offroad": "rtw/Offroad-v0",
     "tiny": "rtw/TinyCorridor-v0",
+    **{name: task.gym_id for name, task in GYM_TASKS.items()},
 }
 """Gymnasium id of each task of :data:`rtw.envs.TASKS`."""
 

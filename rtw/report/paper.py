@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from rtw.envs import GYM_TASKS
+
 PAPER = "Wang, Xu, Lu, Xiao: Reward Training Wheels: Adaptive Auxiliary Rewards for Robotics RL"
 
 
@@ -200,7 +202,12 @@ METHOD_COLORS = {
 PAPER_TASKS = ("nav", "offroad")
 
 
-TASK_LABELS = {"nav": "Confined-space navigation", "offroad": "Off-road mobility", "tiny": "Tiny corridor (demo)"}
+TASK_LABELS = {
+    "nav": "Confined-space navigation",
+    "offroad": "Off-road mobility",
+    "tiny": "Tiny corridor (demo)",
+    **{name: task.label or task.gym_id for name, task in GYM_TASKS.items()},
+}
 
 
 # (metric, column header, factor applied for display, "up" if higher is better)
@@ -223,6 +230,17 @@ TABLE2_METRICS: dict[str, list[tuple[str, str, float, str]]] = {
         ("dist_to_goal_m", "Dist. to goal (m)", 1.0, "down"),
     ],
 }
+
+
+GYM_METRICS = [
+    ("primary_return", "Primary return", 1.0, "up"),
+    ("env_return", "Env return (ER's reward)", 1.0, "up"),
+    ("distance_m", "Distance (m)", 1.0, "up"),
+    ("success_rate", "Reached the time limit (%)", 100.0, "up"),
+]
+"""The columns of a Gymnasium task (:mod:`rtw.envs.gym_tasks`): returns over held-out episodes, distance
+travelled, and the share of episodes that did not terminate early (for a walker: did not fall)."""
+TABLE2_METRICS.update({name: GYM_METRICS for name in GYM_TASKS})
 
 
 DEFAULT_METRICS = [("success_rate", "Success (%)", 100.0, "up"), ("time_s", "Time (s)", 1.0, "down")]
