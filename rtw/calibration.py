@@ -1,4 +1,5 @@
-"""The off-road task's calibration targets (issue 13), computed from a result set's run folders.
+"""The off-road task's calibration targets (docs/decisions.md, "The rock-field terrain"), computed from a
+result set's run folders.
 
 A task that a fixed rule solves does not test reward shaping, so the off-road task is calibrated
 against baselines that do not learn and against ER, never against RTW:

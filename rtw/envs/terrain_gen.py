@@ -4,7 +4,7 @@ wraps them in a :class:`~rtw.envs.terrain.Terrain`).
 Generation (:meth:`Terrain.generate`), all relief amplitudes scaled by ``difficulty`` (0 = flat,
 1 = the default terrain). Two generators, chosen by ``TerrainConfig.generator``:
 
-``"rock_fields"`` (the default since issue 13; ``TerrainConfig()``): mostly gentle ground with fields
+``"rock_fields"`` (the default, ``TerrainConfig()``; docs/decisions.md, "The rock-field terrain"): mostly gentle ground with fields
 of steep-sided boulders that a 1/10 car cannot climb (the wheel radius is 5 cm) and that flip it when
 it hits them fast, with gaps and detours between the fields, on a course long enough that a
 successful traversal takes well over 10 s:
@@ -21,7 +21,7 @@ successful traversal takes well over 10 s:
   a few also lie alone in the open (``scatter_density`` per square metre);
 - flat pads around start and goal (no boulder within ``pad_radius_m + rock radius`` of either).
 
-``"hills_v1"`` (the task of issues 1-12, ``TerrainConfig.preset("hills_v1")``; kept so those results
+``"hills_v1"`` (the first off-road task, ``TerrainConfig.preset("hills_v1")``; kept so those results
 stay reproducible, ``data/offroad_v1/``): steep hills and smooth domes on which, at difficulty 0.7,
 driving straight at the goal at 3 m/s succeeds 88 % of the time:
 
