@@ -4,10 +4,10 @@ wraps them in a :class:`~rtw.envs.terrain.Terrain`).
 Generation (:meth:`Terrain.generate`), all relief amplitudes scaled by ``difficulty`` (0 = flat,
 1 = the default terrain). Two generators, chosen by ``TerrainConfig.generator``:
 
-``"rock_fields"`` (the default, ``TerrainConfig()``; docs/decisions.md, "The rock-field terrain"): mostly gentle ground with fields
-of steep-sided boulders that a 1/10 car cannot climb (the wheel radius is 5 cm) and that flip it when
-it hits them fast, with gaps and detours between the fields, on a course long enough that a
-successful traversal takes well over 10 s:
+``"rock_fields"`` (the default, ``TerrainConfig()``; docs/decisions.md, "The rock-field terrain"):
+mostly gentle ground with fields of steep-sided boulders that a 1/10 car cannot climb (the wheel
+radius is 5 cm) and that flip it when it hits them fast, with gaps and detours between the fields,
+on a course long enough that a successful traversal takes well over 10 s:
 
 - layout: start and goal on opposite sides of the map, ``goal_distance_m`` apart (24-28 m);
 - hills: band-limited noise (wavelengths ~ 5-20 m) with median slope ``hill_slope_deg * difficulty``
