@@ -37,10 +37,10 @@ class OffroadCostWeights:
     acceleration of the turn, ``atan(v^2 tan(steer) / (L g))``) or pitch beyond ``rollover_deg``."""
     rollover_deg: float | None = 50.0
     """Predicted-rollover angle (deg); ``None`` uses the env's tilt threshold (``tilt_threshold_rad``).
-    The footprint tilt over rocks and crests often exceeds the env's tilt-penalty angle (35 deg; 30 when measured) without
-    danger (the env ends an episode at a 70 deg body tilt; the racecar's static stability limit is about
-    50 deg). On the 30 held-out terrains: 30 deg 0.43, 50 deg 0.67 / 0.63, 70 deg 0.53 success
-    (controller seeds 0 / 1 / 1)."""
+    The footprint tilt over rocks and crests often exceeds the env's tilt-penalty angle (35 deg; 30
+    when measured) without danger (the env ends an episode at a 70 deg body tilt; the racecar's static
+    stability limit is about 50 deg). On the 30 held-out terrains: 30 deg 0.43, 50 deg 0.67 / 0.63,
+    70 deg 0.53 success (controller seeds 0 / 1 / 1)."""
     speed: float = 0.5
     """Per unit of missing speed ``1 - v / v_max`` (keeps the car moving, as the env's speed term)."""
     steer_rate: float = 0.5
