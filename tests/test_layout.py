@@ -22,7 +22,15 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("training", ("rtw.runfiles", "rtw.checkpoints", "rtw.student", "rtw.training", "rtw.policies")),
     (
         "evaluate/results",
-        ("rtw.evaluate", "rtw.results", "rtw.proxy", "rtw.calibration", "rtw.term_shares", "rtw.video"),
+        (
+            "rtw.evaluate",
+            "rtw.results",
+            "rtw.proxy",
+            "rtw.calibration",
+            "rtw.term_shares",
+            "rtw.teacher_signal",
+            "rtw.video",
+        ),
     ),
     ("experiments", ("rtw.profile", "rtw.experiments", "rtw.sweep_progress", "rtw.parking")),
     ("report", ("rtw.report", "rtw.figures")),
@@ -133,7 +141,15 @@ def test_no_module_is_too_big(name):
     assert n <= OVERSIZE.get(rel, MAX_LINES), f"{rel} has {n} lines (limit {OVERSIZE.get(rel, MAX_LINES)})"
 
 
-TORCH_FREE = ("rtw.results", "rtw.runconfig", "rtw.runfiles", "rtw.envs", "rtw.config", "rtw.report")
+TORCH_FREE = (
+    "rtw.results",
+    "rtw.teacher_signal",
+    "rtw.runconfig",
+    "rtw.runfiles",
+    "rtw.envs",
+    "rtw.config",
+    "rtw.report",
+)
 """Modules that read configs, run folders and results: importing them must not load the training stack."""
 
 

@@ -17,7 +17,16 @@ from rtw.report.format import fmt, markdown_table, write_table
 from rtw.report.offroad import write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, METHOD_ORDER, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
-from rtw.report.resultset import ResultSet, folders_label, load, profiles_in, provenance_text
+from rtw.report.resultset import (
+    ResultSet,
+    bootstrap_footer,
+    folders_label,
+    load,
+    predates_fix,
+    profiles_in,
+    provenance_text,
+)
+from rtw.report.teacher_signal import compact_display, write_teacher_signal
 
 ARTEFACTS = {
     "table1_hyperparameters": "Table I: student and teacher hyperparameters of the `paper` profile vs the paper",
@@ -34,6 +43,7 @@ ARTEFACTS = {
     "table2_offroad_v1": "Table II, off-road half, of the first off-road task (hills_v1, data/offroad_v1)",
     "misspecified_expert": "Navigation with a mis-specified safety term: ER vs RTW, and RTW's weight on the term",
     "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
+    "teacher_signal": "The teacher's signal: one decision's effect on success, its reward's noise, transitions needed",
 }
 
 
@@ -49,6 +59,7 @@ def make_all(
     out.mkdir(parents=True, exist_ok=True)
     label = rs.label()
     written: list[Path] = []
+    rs_footer = bootstrap_footer(rs.root, results.run_folders(rs.root, rs.profile))
 
     t1, t1_notes = tables.table1(rs.profile if rs.profile != "paper" else None)
     note_md = "".join(f"- {n}\n" for n in t1_notes)
@@ -75,7 +86,7 @@ def make_all(
         "Success in % of held-out instances; time of successful trials; roll/pitch pooled over every step.\n\n"
     )
     written += write_table(
-        out, "table2_results", t2, disp2, "Table II: results (mean ± std over seeds)", label, t2_note
+        out, "table2_results", t2, disp2, "Table II: results (mean ± std over seeds)", label, t2_note, rs_footer
     )
 
     t3 = tables.table3(rs)
@@ -86,7 +97,7 @@ def make_all(
     if t3["n_trials"].sum() == 0:
         t3_note = f"- **no proxy results yet** (expected under data/{rs.profile}/offroad_proxy/)\n\n" + t3_note
     written += write_table(
-        out, "table3_proxy", t3, tables.table3_display(t3), "Table III (simulation proxy)", label, t3_note
+        out, "table3_proxy", t3, tables.table3_display(t3), "Table III (simulation proxy)", label, t3_note, rs_footer
     )
 
     hits = tables.threshold_hits(rs)
@@ -105,7 +116,9 @@ def make_all(
     )
     thr_note = "Thresholds: " + ", ".join(f"{t} {100 * v:.0f} %" for t, v in THRESHOLDS.items())
     thr_note += " (see `rtw.figures.THRESHOLDS` for why off-road uses 20 %).\n\n"
-    written += write_table(out, "steps_to_threshold", tt, disp_t, "Steps to the success threshold", label, thr_note)
+    written += write_table(
+        out, "steps_to_threshold", tt, disp_t, "Steps to the success threshold", label, thr_note, rs_footer
+    )
 
     nav_eps = results.episode_table(rs.root, rs.profile)
     nav_eps = nav_eps[nav_eps["task"] == "nav"] if "task" in nav_eps else nav_eps
@@ -117,8 +130,16 @@ def make_all(
         else "- **no nav results yet**\n\n"
     )
     bands_disp = bands.assign(success_rate=(100 * bands["success_rate"]).round(1)) if len(bands) else bands
+    band_footer = rs_footer if len(bands) and "rtw" in set(bands.get("method", [])) else ""
     written += write_table(
-        out, "nav_success_by_difficulty", bands, bands_disp, "Navigation success by map difficulty", label, band_note
+        out,
+        "nav_success_by_difficulty",
+        bands,
+        bands_disp,
+        "Navigation success by map difficulty",
+        label,
+        band_note,
+        band_footer,
     )
 
     ab = tables.ablation_table(data_dir, rs.profile)
@@ -130,7 +151,13 @@ def make_all(
         if len(ab)
         else "- **no ablation results yet** (expected under data/<ablation profile>/)\n\n"
     )
-    written += write_table(out, "ablations", ab, ab_disp, "RTW teacher ablations", label, ab_note)
+    ab_folders = [
+        Path(data_dir) / p / t / m / f"seed{s}"
+        for p, t, m, seeds in zip(*(ab.get(c, []) for c in ("profile", "task", "method", "seeds")), strict=True)
+        for s in str(seeds).split()
+    ]
+    ab_footer = bootstrap_footer(data_dir, ab_folders)
+    written += write_table(out, "ablations", ab, ab_disp, "RTW teacher ablations", label, ab_note, ab_footer)
 
     ct = tables.compute_table(data_dir)
     ct_disp = tables.compute_display(ct) if len(ct) else pd.DataFrame()
@@ -158,8 +185,18 @@ def make_all(
     rtw_final = rs.final[(rs.final["task"] == "nav") & (rs.final["method"] == "rtw")] if len(rs.final) else rs.final
     rtw_nav = rtw_final["success_rate"] if len(rtw_final) else pd.Series(dtype=float)
     rtw_seeds = [*(rtw_final["seed"] if len(rtw_final) else []), *(rtw_w["seed"] if len(rtw_w) else [])]
-    land_label = folders_label(data_dir, landscape.source_folders(data_dir, runs, rtw_seeds, rs.profile))
-    written += write_table(out, "weight_landscape", lt, land_disp, "Navigation weight landscape", land_label, land_note)
+    land_folders = landscape.source_folders(data_dir, runs, rtw_seeds, rs.profile)
+    land_label = folders_label(data_dir, land_folders)
+    written += write_table(
+        out,
+        "weight_landscape",
+        lt,
+        land_disp,
+        "Navigation weight landscape",
+        land_label,
+        land_note,
+        bootstrap_footer(data_dir, land_folders),
+    )
     written += save_figure(landscape.plot_landscape(lt, eff, rtw_w, rtw_nav), out, "weight_landscape", land_label)
 
     mt = misspecified.misspecified_table(data_dir, rs.profile)
@@ -171,14 +208,24 @@ def make_all(
     if not (Path(data_dir) / misspecified.PROFILE).exists():
         mt_note += f"- **no runs with the mis-specified expert yet** (expected under data/{misspecified.PROFILE}/)\n\n"
     mt_disp = misspecified.misspecified_display(mt) if len(mt) else pd.DataFrame()
-    mis_label = folders_label(data_dir, misspecified.source_folders(data_dir, mt)) if len(mt) else label
+    mis_folders = misspecified.source_folders(data_dir, mt) if len(mt) else []
+    mis_label = folders_label(data_dir, mis_folders) if len(mt) else label
     written += write_table(
-        out, "misspecified_expert", mt, mt_disp, "A mis-specified expert (navigation)", mis_label, mt_note
+        out,
+        "misspecified_expert",
+        mt,
+        mt_disp,
+        "A mis-specified expert (navigation)",
+        mis_label,
+        mt_note,
+        bootstrap_footer(data_dir, mis_folders),
     )
     mis_fig = misspecified.plot_wrong_term_weight(data_dir, rs.profile)
     written += save_figure(mis_fig, out, "misspecified_expert", mis_label)
     written += save_figure(plot_learning_curves(rs, hits), out, "fig3_learning_curves", label)
     written += save_figure(plot_weight_evolution(rs), out, "fig4_weight_evolution", label)
+    signal_written, signal = write_teacher_signal(data_dir, out, rs.profile)
+    written += signal_written
 
     cl = claims(rs, t2, hits)
     cl = pd.concat([cl, smoke_verdicts(rs, pd.DataFrame(proxy_claims(t3)))], ignore_index=True)
@@ -186,13 +233,20 @@ def make_all(
     written.append(out / "claims.csv")
 
     readme = out / "README.md"
-    readme.write_text(figures_readme(rs, cl, written, data_dir))
+    readme.write_text(figures_readme(rs, cl, written, data_dir, rs_footer))
     written.append(readme)
     report = out.parent / "REPRODUCTION.md"
     if report.exists():
         t2_md = "\n".join(f"#### {sub}\n\n{markdown_table(df)}" for sub, df in disp2)
-        extra = {"Teacher ablations": ab_disp, "Compute cost per training run (all result sets)": ct_disp}
-        update_report(report, label, cl, t2_md, markdown_table(disp_t), extra)
+        extra = {
+            "Teacher ablations": (ab_disp, ab_footer),
+            "The teacher's signal (figures/teacher_signal.md)": (
+                compact_display(signal) if len(signal) else signal,
+                rs_footer if len(signal) else "",
+            ),
+            "Compute cost per training run (all result sets)": ct_disp,
+        }
+        update_report(report, label, cl, t2_md, markdown_table(disp_t), extra, rs_footer)
         written.append(report)
     return written
 
@@ -206,19 +260,29 @@ def update_report(
     cl: pd.DataFrame,
     table2_md: str,
     threshold_md: str,
-    extra: dict[str, pd.DataFrame] | None = None,
+    extra: dict[str, pd.DataFrame | tuple[pd.DataFrame, str]] | None = None,
+    rtw_footer: str = "",
 ) -> None:
     """Rewrite the generated block of ``REPRODUCTION.md`` (between the two markers) from the data, so the
-    report's numbers are always those of ``figures/``."""
+    report's numbers are always those of ``figures/``. ``extra``: more tables by title, each a table or a
+    ``(table, footer)`` pair; ``rtw_footer`` labels the claims, Table II and the steps to the threshold
+    (the label of RTW runs trained before the teacher's bootstrap fix,
+    :func:`rtw.report.resultset.bootstrap_footer`)."""
     text = path.read_text()
     if REPORT_START not in text or REPORT_END not in text:
         raise ValueError(f"{path} lacks the markers {REPORT_START!r} ... {REPORT_END!r}")
     claims_md = markdown_table(cl[["claim", "paper", "ours", "verdict"]].rename(columns=str.capitalize))
+
+    def section(title: str, table_md: str, footer: str = "") -> str:
+        return f"### {title}\n\n{table_md}\n" + (f"{footer}\n\n" if footer else "\n")
+
+    pairs = [(t, v if isinstance(v, tuple) else (v, "")) for t, v in (extra or {}).items()]
     block = (
-        f"{REPORT_START}\n\n**Data: {label}**\n\n### Claims, one by one\n\n{claims_md}\n\n"
-        f"### Table II (mean ± std over seeds, next to the paper)\n\n{table2_md}\n\n"
-        f"### Steps to the success threshold (Fig. 3)\n\n{threshold_md}\n\n"
-        + "".join(f"### {title}\n\n{markdown_table(df)}\n\n" for title, df in (extra or {}).items() if len(df))
+        f"{REPORT_START}\n\n**Data: {label}**\n\n"
+        + section("Claims, one by one", claims_md, rtw_footer)
+        + section("Table II (mean ± std over seeds, next to the paper)", table2_md, rtw_footer)
+        + section("Steps to the success threshold (Fig. 3)", threshold_md, rtw_footer)
+        + "".join(section(title, markdown_table(df), foot) for title, (df, foot) in pairs if len(df))
         + f"{REPORT_END}"
     )
     head, rest = text.split(REPORT_START, 1)
@@ -226,8 +290,11 @@ def update_report(
     path.write_text(head + block + tail)
 
 
-def figures_readme(rs: ResultSet, cl: pd.DataFrame, written: list[Path], data_dir: str | Path) -> str:
-    """``figures/README.md``: the data shown, the artefacts, every claim with its verdict and rule."""
+def figures_readme(
+    rs: ResultSet, cl: pd.DataFrame, written: list[Path], data_dir: str | Path, rtw_footer: str = ""
+) -> str:
+    """``figures/README.md``: the data shown, the artefacts, every claim with its verdict and rule, and which
+    result sets' RTW runs predate the teacher's bootstrap fix (``rtw_footer``: the label of the claims')."""
     smoke = (
         "\n> **These figures show the SMOKE profile**: runs of a few seconds, made to test the pipeline. "
         "Their numbers say nothing about the method. Verdicts below are computed from them all the same.\n"
@@ -244,6 +311,8 @@ def figures_readme(rs: ResultSet, cl: pd.DataFrame, written: list[Path], data_di
     claims_md = markdown_table(cl[["claim", "paper", "ours", "verdict"]].rename(columns=str.capitalize))
     rules = "\n".join(f"- *{c}*: {r}" for c, r in zip(cl["claim"], cl["rule"], strict=True))
     data_md = markdown_table(describe_data(data_dir))
+    foot = f"\n{rtw_footer}\n" if rtw_footer else ""
+    fix_md = markdown_table(bootstrap_table(data_dir))
     return f"""# Figures and tables: reproduction of "Reward Training Wheels"
 
 Generated by `make figures` (`rtw.figures.make_all`) from the committed results in `data/`, without training.
@@ -261,7 +330,7 @@ Do not edit: rerun `make figures`.
 {tally}. The verdict of each row is computed by `rtw.figures.claims` from the data; the rule used is listed
 below the table. Our numbers are mean [95 % bootstrap CI] over seeds unless stated.
 
-{claims_md}
+{claims_md}{foot}
 Rules:
 
 {rules}
@@ -269,7 +338,26 @@ Rules:
 ## Result sets in `data/`
 
 {data_md}
-"""
+## RTW runs and the teacher's bootstrap fix
+
+The teacher's bootstrap of its last stored transition was fixed on 2026-12-18 (commit 9aeb9a9;
+`docs/decisions.md`, "Teacher"). RTW runs that started before it used the old bootstrap; their verdicts,
+above and in every table with RTW rows, stand as measured and are labelled so.
+
+{fix_md}"""
+
+
+def bootstrap_table(data_dir: str | Path = "data") -> pd.DataFrame:
+    """One row per result set with RTW runs: how many, and how many started before the teacher's bootstrap fix."""
+    rows = []
+    for name in profiles_in(data_dir):
+        folders = [f for f in results.run_folders(data_dir, name) if f.parent.name == "rtw"]
+        folders = [f for f in folders if not f.parent.parent.name.endswith("_proxy")]
+        if not folders:
+            continue
+        before = sum(predates_fix(f) for f in folders)
+        rows.append({"Result set": f"data/{name}", "RTW runs": len(folders), "Before the fix": before})
+    return pd.DataFrame(rows, columns=["Result set", "RTW runs", "Before the fix"])
 
 
 def describe_data(data_dir: str | Path = "data") -> pd.DataFrame:

@@ -44,8 +44,8 @@ def _tex_escape(s: Any) -> str:
     return out.replace("±", r"$\pm$").replace("–", "--")
 
 
-def latex_table(df: pd.DataFrame, caption: str) -> str:
-    """A booktabs LaTeX ``table`` of ``df`` with ``caption``."""
+def latex_table(df: pd.DataFrame, caption: str, footer: str = "") -> str:
+    """A booktabs LaTeX ``table`` of ``df`` with ``caption`` (and ``footer``, a note below the rows)."""
     cols = "l" * len(df.columns)
     lines = [
         r"\begin{table}[tb]",
@@ -57,7 +57,9 @@ def latex_table(df: pd.DataFrame, caption: str) -> str:
         r"\midrule",
     ]
     lines += [" & ".join(_tex_escape(v) for v in row) + r" \\" for row in df.itertuples(index=False)]
-    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    lines += [rf"\par\smallskip{{\footnotesize {_tex_escape(footer)}}}"] if footer else []
+    lines += [r"\end{table}"]
     return "\n".join(lines) + "\n"
 
 
@@ -69,14 +71,18 @@ def write_table(
     title: str,
     label: str,
     extra_md: str = "",
+    footer: str = "",
 ) -> list[Path]:
     """Write ``stem.csv`` (tidy numbers), ``stem.md`` and ``stem.tex`` (the display table(s), one per
-    ``(subtitle, table)`` pair)."""
+    ``(subtitle, table)`` pair); ``footer``, if any, is a note below the last table."""
     parts = [("", display)] if isinstance(display, pd.DataFrame) else display
     paths = [out / f"{stem}.csv", out / f"{stem}.md", out / f"{stem}.tex"]
     tidy.to_csv(paths[0], index=False)
     md = "".join((f"## {sub}\n\n" if sub else "") + markdown_table(df) + "\n" for sub, df in parts)
-    paths[1].write_text(f"# {title}\n\nData: {label}\n\n{extra_md}{md}")
-    tex = "".join(latex_table(df, f"{title}{': ' + sub if sub else ''}. Data: {label}") for sub, df in parts)
+    paths[1].write_text(f"# {title}\n\nData: {label}\n\n{extra_md}{md}" + (f"{footer}\n" if footer else ""))
+    tex = "".join(
+        latex_table(df, f"{title}{': ' + sub if sub else ''}. Data: {label}", footer if i == len(parts) - 1 else "")
+        for i, (sub, df) in enumerate(parts)
+    )
     paths[2].write_text(tex)
     return paths

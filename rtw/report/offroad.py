@@ -10,7 +10,8 @@ import pandas as pd
 from rtw.calibration import offroad_calibration
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
-from rtw.report.resultset import load
+from rtw.report.resultset import bootstrap_footer, load
+from rtw.results import run_folders
 
 V1_PROFILE = "offroad_v1"
 
@@ -106,7 +107,8 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
             "course), replaced in issue 13 because driving straight at the goal at 3 m/s solved it (88 %). "
             "Kept as measured then.\n\n"
         )
+        footer = bootstrap_footer(data_dir, [f for f in run_folders(data_dir, V1_PROFILE) if f.parts[-3] == "offroad"])
         written += write_table(
-            out, "table2_offroad_v1", t2, disp, "Table II, first off-road task (hills_v1)", rs.label(), note
+            out, "table2_offroad_v1", t2, disp, "Table II, first off-road task (hills_v1)", rs.label(), note, footer
         )
     return written

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 
 import pandas as pd
@@ -104,6 +106,53 @@ def folders_label(root: str | Path, folders: list[Path]) -> str:
     )
     prov = pd.DataFrame(prov_rows, columns=["git_commit", "git_dirty", "started"])
     return f"{sets}; seeds {', '.join(map(str, sorted(seeds)))}; {provenance_text(prov)}"
+
+
+BOOTSTRAP_FIX = "2026-12-18T12:42:46+0000"
+"""When the teacher's bootstrap was fixed (commit 9aeb9a9, ``docs/decisions.md``, "Teacher"): an RTW run
+that started before it used the old bootstrap of the last stored transition. Read from the run's start
+time (``provenance.json`` holds no rtw version that would say): a run started later from an older
+checkout would not be caught."""
+
+
+def _started_before(started: str, when: str = BOOTSTRAP_FIX) -> bool:
+    """Whether a ``provenance.json`` start time is before ``when`` (an unknown start counts as before)."""
+    fmt = "%Y-%m-%dT%H:%M:%S%z"
+    try:
+        return datetime.strptime(started, fmt) < datetime.strptime(when, fmt)
+    except (TypeError, ValueError):
+        return True
+
+
+def predates_fix(folder: str | Path) -> bool:
+    """Whether the run in ``folder`` started before the teacher's bootstrap fix (its ``provenance.json``)."""
+    path = Path(folder) / "provenance.json"
+    return _started_before(read_json(path).get("started", "") if path.exists() else "")
+
+
+def bootstrap_footer(root: str | Path, folders: Iterable[Path]) -> str:
+    """The label of tables that show RTW runs trained before the teacher's bootstrap fix, or ``""``.
+
+    ``folders``: the run folders a table draws from (``<root>/<profile>/<task>/<method>/seed<k>``); its
+    RTW runs are those with method ``rtw`` (Table III's proxy rows are students of the off-road ones)."""
+    root = Path(root)
+    rtw_runs = sorted(
+        {Path(f) for f in folders if Path(f).parent.name == "rtw" and not Path(f).parent.parent.name.endswith("_proxy")}
+    )
+    if not rtw_runs:
+        return ""
+    before = [predates_fix(f) for f in rtw_runs]
+    n_before = sum(before)
+    if n_before == 0:
+        return ""
+    sets = ", ".join(
+        sorted({f"data/{f.relative_to(root).parts[0]}" for f, b in zip(rtw_runs, before, strict=True) if b})
+    )
+    count = f"all {len(rtw_runs)}" if n_before == len(rtw_runs) else f"{n_before} of {len(rtw_runs)}"
+    return (
+        f"RTW runs predate the teacher's bootstrap fix of 2026-12-18 ({count} RTW runs shown, {sets}; "
+        '`docs/decisions.md`, "Teacher"); their verdicts stand as measured.'
+    )
 
 
 def profiles_in(data_dir: str | Path) -> list[str]:
