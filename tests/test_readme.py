@@ -44,11 +44,12 @@ def test_readme_shipped_student_example_runs():
 
 def test_readme_first_run_works_and_leaves_the_folder_it_names(tmp_path):
     text = README.read_text()
-    (command,) = re.findall(r"^\.venv/bin/rtw (train [^#\n]*--profile smoke)", text, flags=re.M)
+    folder = re.search(r"its run folder in `(runs/smoke/[^`]+)`", text).group(1)
+    task = folder.split("/")[2]  # the first run's task, as the folder it names says
+    (command,) = re.findall(rf"^\.venv/bin/rtw (train --task {task} [^#\n]*--profile smoke)", text, flags=re.M)
     args = command.split()
     done = subprocess.run([sys.executable, "-m", "rtw", *args, "--no-progress"], cwd=tmp_path, capture_output=True)
     assert done.returncode == 0, done.stderr
-    folder = re.search(r"its run folder in `(runs/smoke/[^`]+)`", text).group(1)
     for name in ("config.json", "progress.csv", "eval.json", "checkpoint.pt", "provenance.json"):
         assert (tmp_path / folder / name).exists(), name
 
