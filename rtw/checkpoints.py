@@ -29,8 +29,7 @@ FORMAT = 1
 """Version of the checkpoint layout."""
 
 
-def save_checkpoint(
-    path: Path,
+def checkpoint_bytes(
     model: PPO,
     source: WeightSource,
     env: VecEnv,
@@ -38,8 +37,8 @@ def save_checkpoint(
     raw: VecEnv,
     rows: list[dict[str, Any]],
     student: StudentConfig,
-) -> None:
-    """Atomically write student, weight source, progress rows, env and RNG state to ``path``.
+) -> bytes:
+    """Student, weight source, progress rows, env and RNG state as the bytes of a checkpoint file.
 
     :param env: the outer training env (``VecNormalize`` when normalising); ``weighting`` the shaping
         wrapper (``VecMonitor`` inside it); ``raw`` the task's own env.
@@ -60,7 +59,21 @@ def save_checkpoint(
     }
     data = io.BytesIO()
     th.save(state, data)
-    atomic_write_bytes(path, data.getvalue())
+    return data.getvalue()
+
+
+def save_checkpoint(
+    path: Path,
+    model: PPO,
+    source: WeightSource,
+    env: VecEnv,
+    weighting: RewardWeighting,
+    raw: VecEnv,
+    rows: list[dict[str, Any]],
+    student: StudentConfig,
+) -> None:
+    """Atomically write :func:`checkpoint_bytes` of the arguments to ``path``."""
+    atomic_write_bytes(path, checkpoint_bytes(model, source, env, weighting, raw, rows, student))
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:

@@ -299,11 +299,25 @@ def _check_outputs(args: argparse.Namespace) -> None:
         _file_option("--json-out", args.json_out)
 
 
+STOPPABLE = ("train", "sweep", "evaluate")
+"""The commands that Ctrl-C (SIGINT) and SIGTERM stop at a clean point, in one line, with a last
+checkpoint (:mod:`rtw.interrupt`); a second signal exits at once. Others stop as Python does."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    from rtw import interrupt
+
     try:
         _check_outputs(args)
-        return _dispatch(args)
+        if args.command not in STOPPABLE:
+            return _dispatch(args)
+        with interrupt.graceful(f"rtw {args.command}"):
+            return _dispatch(args)
+    except interrupt.Interrupted as exc:  # one line; 130 for SIGINT, 143 for SIGTERM
+        line = exc.message if exc.message.startswith(("rtw ", "sweep ")) else f"rtw {args.command}: {exc.message}"
+        print(line, file=sys.stderr)
+        return exc.exit_code
     except (ValueError, FileNotFoundError, KeyError) as exc:
         print(f"rtw {args.command}: error: {exc}", file=sys.stderr)
         return 2
@@ -313,10 +327,21 @@ def _dispatch(args: argparse.Namespace) -> int:
     from rtw import experiments
 
     if args.command == "train":
+        from rtw import interrupt
+
         job = experiments.Job(args.task, args.method, args.seed)
-        summary = experiments.run_job(
-            args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend
-        )
+        try:
+            summary = experiments.run_job(
+                args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend
+            )
+        except interrupt.Interrupted as exc:
+            run = experiments.interrupted_line(f"{job.task}/{job.method}/seed{job.seed}", exc.checkpoint)
+            saved = "" if exc.checkpoint is None else f", checkpoint {exc.checkpoint['path']}"
+            raise interrupt.Interrupted(
+                exc.signum,
+                f"rtw train: stopped by {interrupt.signal_name(exc.signum)}: {run}{saved}; "
+                "rerun the same command to resume",
+            ) from None
         _print_json(summary)
         return 0
     if args.command == "sweep":

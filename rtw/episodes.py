@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rtw import envs
+from rtw import envs, interrupt
 from rtw.controllers import Controller
 
 if TYPE_CHECKING:
@@ -46,6 +46,7 @@ def run_episodes(venv: VecEnv, controller: Controller, episodes_per_env: Sequenc
         controller.episode_start(j)
     remaining = np.asarray(episodes_per_env, dtype=np.int64).copy()
     while np.any(remaining > 0):
+        interrupt.check()  # a requested stop (rtw.interrupt) ends an evaluation at once
         views = venv.env_method(controller.view) if controller.view else None
         actions = controller.act(obs, views)
         obs, _, dones, infos = venv.step(actions)

@@ -7,16 +7,16 @@ Run folders live at ``<out>/<profile>/<task>/<method>/seed<k>/``. The names of :
 from __future__ import annotations
 
 import os
+import signal
 import time
 import traceback
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import ExitStack
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+from rtw import backends, interrupt
 from rtw.parking import INFLIGHT, parked, unpark
 from rtw.profile import (
     CONTROLLER_METHODS,
@@ -45,6 +45,7 @@ __all__ = [
     "Job",
     "Profile",
     "config_change",
+    "interrupted_line",
     "job_state",
     "known_tasks",
     "load_profile",
@@ -278,10 +279,31 @@ def _take_lock(lock: Path) -> bool:
 
 
 def _run_job_safely(profile_name: str, job: Job, out: str) -> dict[str, Any]:
+    """:func:`run_job` in a sweep: an error is reported (the sweep goes on), a stop request too
+    (``interrupted``: its signal and ``checkpoint``, what the run saved); after a stop request the job
+    does not start (``not_started``)."""
+    key = {"task": job.task, "method": job.method, "seed": job.seed}
+    if interrupt.stop_pending():
+        return {**key, "not_started": True}
     try:
-        return run_job(profile_name, job, out)
+        with interrupt.job():
+            return run_job(profile_name, job, out)
+    except (interrupt.Interrupted, KeyboardInterrupt) as exc:  # KeyboardInterrupt: a Ctrl-C with no handler
+        signum = exc.signum if isinstance(exc, interrupt.Interrupted) else signal.SIGINT
+        return {**key, "interrupted": int(signum), "checkpoint": getattr(exc, "checkpoint", None)}
     except Exception:  # report, keep the sweep going
-        return {"task": job.task, "method": job.method, "seed": job.seed, "error": traceback.format_exc()}
+        return {**key, "error": traceback.format_exc()}
+
+
+def interrupted_line(run: str, checkpoint: dict[str, Any] | None) -> str:
+    """What an interrupted job left: ``nav/rtw/seed0 at iteration 5/64`` (its last checkpoint)."""
+    if checkpoint is None:
+        return f"{run} (an evaluation: it restarts)"
+    if checkpoint.get("evaluating"):
+        return f"{run} (trained; its final evaluation restarts)"
+    if checkpoint.get("iterations") is None:
+        return f"{run} (before its first iteration: no new checkpoint)"
+    return f"{run} at iteration {checkpoint['iterations']}/{checkpoint['n_iterations']}"
 
 
 def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
@@ -439,6 +461,7 @@ def run_sweep(
         return results
     with ExitStack() as stack:
         loggers: dict[str, Any] = {}
+        monitors: dict[str, SweepMonitor] = {}
         for plan in plans:
             if not plan.todo:
                 nothing_to_do(plan)
@@ -456,58 +479,81 @@ def run_sweep(
                 monitor.log(line)
 
             loggers[plan.name] = echo_and_log
+            monitors[plan.name] = monitor
             setup = f"backend={backend}, workers={workers}"
             echo_and_log(f"sweep {plan.profile.name}: {len(plan.todo)} runs to do, {setup}")
         # the Table III proxy drives trained off-road students: it runs after the training jobs
-        for proxy_phase in (False, True):
-            phase = [(p.name, j) for p in plans for j in p.todo if (j.task == PROXY_TASK) == proxy_phase]
-            if phase:
-                results += _execute(phase, str(out), workers, backend, loggers, tag)
+        try:
+            for proxy_phase in (False, True):
+                phase = [(p.name, j) for p in plans for j in p.todo if (j.task == PROXY_TASK) == proxy_phase]
+                if phase:
+                    results += _execute(phase, str(out), workers, backend, loggers, tag)
+        except interrupt.Interrupted as exc:
+            raise _sweep_stopped(plans, results + exc.results, exc.signum, monitors) from None
     return results
+
+
+def _sweep_stopped(
+    plans: list[SweepPlan], results: list[dict[str, Any]], signum: int, monitors: dict[str, SweepMonitor]
+) -> interrupt.Interrupted:
+    """The one line of a stopped sweep (logged in each ``sweep.log``), as the :class:`Interrupted` to raise."""
+    stopped = [r for r in results if "interrupted" in r]
+    names = [interrupted_line(_run_name(r), r["checkpoint"]) for r in stopped]
+    left = sum(len(p.todo) for p in plans) - len(results)
+    what = plans[0].profile.name if len(plans) == 1 else f"of {len(plans)} profiles"
+    line = f"sweep {what}: stopped by {interrupt.signal_name(signum)}; "
+    if names:
+        line += f"{_runs(len(names))} in flight saved a checkpoint ({', '.join(names)}); "
+    line += f"{_runs(left)} not started; rerun the same command to resume"
+    for monitor in monitors.values():
+        monitor.log(line)
+    exc = interrupt.Interrupted(signum, line)
+    exc.results = results
+    return exc
 
 
 def _execute(
     pairs: list[tuple[str, Job]], out: str, workers: int, backend: str, echo: dict[str, Any], tag: bool
 ) -> list[dict]:
     """Run ``(profile, job)`` pairs; each result goes to its profile's ``echo`` (and, with ``tag``,
-    carries ``profile``: the profile's name)."""
+    carries ``profile``: the profile's name).
 
-    def report(name: str, r: dict[str, Any]) -> dict[str, Any]:
+    A stop request (:mod:`rtw.interrupt`: a signal, a ``KeyboardInterrupt``, a job interrupted in its
+    worker) starts no further job and stops the running ones, each writing its last checkpoint; then
+    :class:`rtw.interrupt.Interrupted` is raised, its ``results`` the finished jobs' and the stopped ones'
+    (``interrupted``)."""
+    results: list[dict[str, Any]] = []
+    stopped: list[dict[str, Any]] = []
+
+    def collect(name: str, r: dict[str, Any]) -> None:
         r = {**r, "profile": Path(name).stem} if tag else r
-        return _echo_result(r, echo[name])
+        if "interrupted" in r:
+            stopped.append(r)
+            interrupt.request(r["interrupted"])
+        elif "not_started" not in r:
+            results.append(_echo_result(r, echo[name]))
 
-    if backend == "ray":
-        import ray
-
-        if not ray.is_initialized():  # a caller's ray.init(address=...) is kept
-            if os.environ.get("RAY_ADDRESS"):  # an existing cluster: its nodes and CPUs
-                ray.init()
-            else:  # a local cluster of `workers` CPUs
-                ray.init(num_cpus=workers, include_dashboard=False)
-        # workers may run elsewhere (another node, another working directory): absolute paths only;
-        # on a multi-node cluster, `out` must be on a file system that every node shares
-        out = str(Path(out).resolve())
-        remote = ray.remote(num_cpus=1)(_run_job_safely)
-        refs = {remote.remote(str(Path(n).resolve()) if n.endswith(".toml") else n, j, out): n for n, j in pairs}
-        pending, done_results = list(refs), []
-        while pending:  # in the order they finish, as the local pool reports them
-            ready, pending = ray.wait(pending, num_returns=1)
-            done_results.append(report(refs[ready[0]], ray.get(ready[0])))
-        return done_results
-    if backend != "local":
+    if backend not in ("local", "ray"):
         raise ValueError(f"unknown backend {backend!r}; use 'local' or 'ray'")
-    if workers <= 1:
-        return [report(n, _run_job_safely(n, job, out)) for n, job in pairs]
-    results = []
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = {pool.submit(_run_job_safely, n, j, out): n for n, j in pairs}
-        for fut in as_completed(futures):
-            results.append(report(futures[fut], fut.result()))
+    execute = backends.on_ray if backend == "ray" else backends.in_pool if workers > 1 else backends.in_process
+    execute(_run_job_safely, pairs, out, workers, collect)
+    if interrupt.requested() is not None:
+        exc = interrupt.Interrupted(interrupt.requested())
+        exc.results = results + stopped
+        raise exc
     return results
 
 
+def _runs(n: int) -> str:
+    return f"{n} run" if n == 1 else f"{n} runs"
+
+
+def _run_name(r: dict[str, Any]) -> str:
+    return f"{r['profile'] + '/' if 'profile' in r else ''}{r['task']}/{r['method']}/seed{r['seed']}"
+
+
 def _echo_result(r: dict[str, Any], echo: Any) -> dict[str, Any]:
-    run = f"{r['profile'] + '/' if 'profile' in r else ''}{r['task']}/{r['method']}/seed{r['seed']}"
+    run = _run_name(r)
     if "error" in r:
         echo(f"FAILED {run}:\n{r['error']}")
     elif "skipped" in r:

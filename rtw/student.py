@@ -7,12 +7,13 @@ asked; the evaluation is deterministic, on held-out instances (:mod:`rtw.episode
 from __future__ import annotations
 
 from collections.abc import Sequence
+from contextlib import nullcontext
 from typing import Any
 
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
 
-from rtw import envs
+from rtw import envs, interrupt
 from rtw.checkpoints import obs_normalizer
 from rtw.controllers import PolicyController
 from rtw.episodes import eval_record, evaluate_controller, summarize
@@ -25,7 +26,9 @@ def make_student_env(cfg: RunConfig) -> tuple[VecEnv, RewardWeighting, VecEnv]:
     """``(outer, weighting, raw)``: the raw task env, ``VecMonitor`` inside the weighting wrapper,
     and ``VecNormalize`` outside it if ``normalize_reward`` or ``normalize_obs``."""
     extra = {"vec": cfg.student.vec} if cfg.task == "offroad" else {}
-    raw = envs.make(cfg.task, cfg.student.n_envs, cfg.seed, split="train", **cfg.env, **extra)
+    # env processes (vec="subproc") leave Ctrl-C to the run, which stops them (rtw.interrupt)
+    with interrupt.children_ignore_signals() if cfg.student.vec == "subproc" else nullcontext():
+        raw = envs.make(cfg.task, cfg.student.n_envs, cfg.seed, split="train", **cfg.env, **extra)
     weighting = RewardWeighting(VecMonitor(raw), envs.reward_spec(cfg.task))
     outer: VecEnv = weighting
     if cfg.student.normalize_reward or cfg.student.normalize_obs:

@@ -8,7 +8,10 @@ statistics and appends a row to ``progress.csv``.
 A run folder holds ``config.json`` (resolved config), ``provenance.json``, ``progress.csv`` (one row
 per iteration), ``checkpoint.pt`` (student, weight source, env and RNG state; atomically replaced),
 ``tb/`` (TensorBoard), and at the end ``eval.json``. ``resume=True`` continues a killed run from
-its last checkpoint; on the NumPy tasks the continued run is step-for-step the uninterrupted one.
+its last checkpoint; on the NumPy tasks the continued run is step-for-step the uninterrupted one. A
+stop requested by a signal (:mod:`rtw.interrupt`; a ``KeyboardInterrupt`` too) is noticed at the next
+step and writes the state of the last iteration boundary as the last checkpoint, losing no iteration
+but the one in progress.
 
 This module is the loop; what it is built from lives beside it: the configs (:mod:`rtw.runconfig`,
 re-exported here), the run folder's text files (:mod:`rtw.runfiles`), the checkpoint
@@ -31,16 +34,28 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv
 
-from rtw import envs
-from rtw.checkpoints import load_checkpoint, obs_normalizer, restore, save_checkpoint
+from rtw import envs, interrupt
+from rtw.checkpoints import checkpoint_bytes, load_checkpoint, obs_normalizer, restore, save_checkpoint
 from rtw.controllers import PolicyController
 from rtw.rewards import RewardSpec
 from rtw.runconfig import METHODS, EvalConfig, RunConfig, StudentConfig, TeacherConfig
-from rtw.runfiles import atomic_write_text, config_as_saved, provenance, read_json, same_config, write_json
+from rtw.runfiles import (
+    atomic_write_bytes,
+    atomic_write_text,
+    config_as_saved,
+    provenance,
+    read_json,
+    same_config,
+    write_json,
+)
 from rtw.shaping import RewardWeighting
 from rtw.student import final_evaluation, make_student, make_student_env, periodic_evaluator
 from rtw.teacher import Teacher
 from rtw.weights import Fixed, Random, Schedule, WeightSource
+
+SNAPSHOT_MIN_S = 1.0
+"""Iterations at least this long (s) keep a snapshot of their start, so that a stop (Ctrl-C) within them
+is immediate; shorter ones run to their end first (the snapshot costs ~10 ms)."""
 
 __all__ = [
     "METHODS",
@@ -108,6 +123,7 @@ class WeightCallback(BaseCallback):
         self._t0 = time.perf_counter()
 
     def _on_step(self) -> bool:
+        interrupt.check()  # a requested stop (Ctrl-C, SIGTERM): Run.train writes its last checkpoint
         return True
 
     def _on_rollout_end(self) -> None:
@@ -214,12 +230,31 @@ class Run:
         class _Stop(Exception):
             pass
 
+        # the state at the latest iteration boundary, serialised (a checkpoint's bytes): a stop requested
+        # mid-iteration writes it, so that the run resumes exactly from that boundary. Taken at the first
+        # boundary and, once an iteration took SNAPSHOT_MIN_S or more, at every one (~1 % of the time);
+        # iterations shorter than that are not interrupted (interrupt.hold): the stop waits for their end
+        last: dict[str, Any] = {}
+        clock = {"at": 0.0, "longest": 0.0}
+
         def iteration_start() -> None:
             it = source.iteration
-            if it > started_at and it % cfg.checkpoint_every == 0:
-                self.save_checkpoint(model, source, env, weighting, raw)
+            now = time.perf_counter()
+            if it > started_at:
+                clock["longest"] = max(clock["longest"], now - clock["at"])
+            clock["at"] = now
+            due = it > started_at and it % cfg.checkpoint_every == 0
+            stopping = interrupt.requested() is not None
+            if due or stopping or it == started_at or clock["longest"] >= SNAPSHOT_MIN_S:
+                data = checkpoint_bytes(model, source, env, weighting, raw, self.rows, cfg.student)
+                last.update(data=data, iterations=it, timesteps=model.num_timesteps, written=False)
+                if due:
+                    atomic_write_bytes(self.checkpoint_path, data)
+                    last["written"] = True
+            interrupt.hold(last.get("iterations") != it)  # no snapshot of this boundary: stop at the next one
             if stop_after_iterations is not None and it - started_at >= stop_after_iterations:
                 raise _Stop
+            interrupt.check()
 
         def iteration_end(row: dict[str, Any]) -> None:
             row["wall_s"] = wall_offset + time.perf_counter() - t_start
@@ -241,12 +276,30 @@ class Run:
         except _Stop:
             env.close()
             return model
+        except (interrupt.Interrupted, KeyboardInterrupt) as exc:  # Ctrl-C, SIGTERM, a cancelled Ray task
+            if last and not last["written"]:
+                atomic_write_bytes(self.checkpoint_path, last["data"])
+            model.logger.close()  # TensorBoard's events so far
+            env.close()
+            exc.checkpoint = self._saved(last.get("iterations"), last.get("timesteps"))
+            raise
         finally:
+            interrupt.hold(False)
             if bar is not None:
                 bar.close()
         self.save_checkpoint(model, source, env, weighting, raw)
         self.model, self.env = model, env
         return model
+
+    def _saved(self, iterations: int | None, timesteps: int | None) -> dict[str, Any]:
+        """What an interrupted run's last checkpoint holds (for the line that says so)."""
+        return {
+            "path": str(self.checkpoint_path),
+            "iterations": iterations,
+            "n_iterations": self.cfg.n_iterations,
+            "timesteps": timesteps,
+            "total_timesteps": self.cfg.n_iterations * self.cfg.iteration_steps,
+        }
 
     def save_checkpoint(
         self, model: PPO, source: WeightSource, env: VecEnv, weighting: RewardWeighting, raw: VecEnv
@@ -309,7 +362,12 @@ def train(
         run.check_config()
         return run
     model = run.train(resume=resume)
-    result = final_evaluation(cfg, PolicyController(model, obs_normalizer=obs_normalizer(run.env)))
-    run.env.close()
+    try:
+        result = final_evaluation(cfg, PolicyController(model, obs_normalizer=obs_normalizer(run.env)))
+    except (interrupt.Interrupted, KeyboardInterrupt) as exc:  # trained and checkpointed: a rerun evaluates
+        exc.checkpoint = {**run._saved(cfg.n_iterations, model.num_timesteps), "evaluating": True}
+        raise
+    finally:
+        run.env.close()
     write_json(run.dir / "eval.json", result)
     return run

@@ -489,3 +489,29 @@ def test_write_json_turns_undefined_numbers_into_null(tmp_path):
 
     write_json(tmp_path / "x.json", {"a": float("nan"), "b": [np.float32(np.inf), np.int64(3)], "c": np.array([1.5])})
     assert json.loads((tmp_path / "x.json").read_text()) == {"a": None, "b": [None, 3], "c": [1.5]}
+
+
+def test_no_job_starts_once_a_stop_is_requested(tmp_path):
+    """After a Ctrl-C or SIGTERM (rtw.interrupt) a sweep's worker starts no job, and a sweep stops at once,
+    in one line (tests/test_interrupt.py stops real sweeps)."""
+    import signal
+
+    from rtw import interrupt
+
+    interrupt.request(signal.SIGTERM)
+    try:
+        result = experiments._run_job_safely("smoke", Job("tiny", "er", 0), str(tmp_path))
+        assert result == {"task": "tiny", "method": "er", "seed": 0, "not_started": True}
+        assert not list(tmp_path.iterdir())
+        jobs = [Job("tiny", "er", 0), Job("tiny", "rr", 0)]
+        with pytest.raises(interrupt.Interrupted) as caught:
+            sweep("smoke", tmp_path, workers=1, only=jobs, echo=lambda _: None, data=None)
+    finally:
+        interrupt.clear()
+    line = "sweep smoke: stopped by SIGTERM; 2 runs not started; rerun the same command to resume"
+    assert caught.value.message == line and caught.value.exit_code == 143
+    assert line in (tmp_path / "smoke" / "sweep.log").read_text()
+    assert all(job_state(j, tmp_path, "smoke") == "missing" for j in jobs)
+    assert experiments.interrupted_line("nav/er/seed0", {"iterations": 5, "n_iterations": 64}) == (
+        "nav/er/seed0 at iteration 5/64"
+    )

@@ -13,7 +13,10 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "rtw"
 
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("rtw", "rtw.rewards", "rtw.config", "rtw.gridpaths", "rtw.vehicle_numpy", "rtw.vehicle")),
+    (
+        "base",
+        ("rtw", "rtw.rewards", "rtw.config", "rtw.gridpaths", "rtw.vehicle_numpy", "rtw.vehicle", "rtw.interrupt"),
+    ),
     ("envs/shaping", ("rtw.envs", "rtw.shaping")),
     (
         "weights/teacher",
@@ -32,7 +35,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "rtw.video",
         ),
     ),
-    ("experiments", ("rtw.profile", "rtw.experiments", "rtw.sweep_progress", "rtw.parking")),
+    ("experiments", ("rtw.profile", "rtw.experiments", "rtw.backends", "rtw.sweep_progress", "rtw.parking")),
     ("report", ("rtw.report", "rtw.figures")),
     ("cli", ("rtw.notebooks", "rtw.cli", "rtw.__main__")),
 ]

@@ -59,6 +59,54 @@ def test_kill_and_resume_equals_uninterrupted(tmp_path):
     assert ef == er
 
 
+@pytest.mark.parametrize("where", ["rollout", "evaluation", "keyboard_interrupt", "short_iteration"])
+def test_a_stop_mid_iteration_checkpoints_the_last_boundary_and_resumes_exactly(tmp_path, monkeypatch, where):
+    """A stop requested (Ctrl-C, SIGTERM: rtw.interrupt) in iteration 7's rollout, or in iteration 8's
+    periodic evaluation, or a KeyboardInterrupt mid-rollout (a notebook): the run saves the state of that
+    iteration's start (not the periodic checkpoint of iteration 6) and resumes to the uninterrupted run.
+    Iterations too short to keep a snapshot of their start (short_iteration) run to their end first."""
+    from rtw import episodes, interrupt, training
+    from rtw.training import WeightCallback
+
+    full = train(tiny_cfg(), tmp_path / "full")
+    monkeypatch.setattr(training, "SNAPSHOT_MIN_S", 1e9 if where == "short_iteration" else 0.0)
+    if where == "evaluation":  # evaluations at iterations 0, 4, 8: the third one
+        calls, run_episodes = [], episodes.run_episodes
+
+        def stop_in_third(*args, **kwargs):
+            calls.append(1)
+            if len(calls) == 3:
+                interrupt.request(2)
+            return run_episodes(*args, **kwargs)
+
+        monkeypatch.setattr(episodes, "run_episodes", stop_in_third)
+    else:
+        on_step = WeightCallback._on_step
+
+        def stop_mid_rollout(self):
+            if self.num_timesteps == 7 * 256 + 128:
+                if where == "keyboard_interrupt":
+                    raise KeyboardInterrupt
+                interrupt.request(2)
+            return on_step(self)
+
+        monkeypatch.setattr(WeightCallback, "_on_step", stop_mid_rollout)
+    boundary = 8 if where in ("evaluation", "short_iteration") else 7
+    try:
+        with pytest.raises(KeyboardInterrupt if where == "keyboard_interrupt" else interrupt.Interrupted) as caught:
+            Run(tiny_cfg(), tmp_path / "stopped").train()
+    finally:
+        interrupt.clear()
+    assert caught.value.checkpoint["iterations"] == boundary and caught.value.checkpoint["n_iterations"] == 16
+    assert len(load_checkpoint(tmp_path / "stopped" / "checkpoint.pt")["rows"]) == boundary
+    assert len(pd.read_csv(tmp_path / "stopped" / "progress.csv")) == boundary
+    monkeypatch.undo()
+    resumed = train(tiny_cfg(), tmp_path / "stopped")
+    pd.testing.assert_frame_equal(progress(full.dir), progress(resumed.dir))
+    ef = json.loads((full.dir / "eval.json").read_text())["summary"]
+    assert json.loads((resumed.dir / "eval.json").read_text())["summary"] == ef
+
+
 def test_killed_pybullet_run_resumes_and_finishes(tmp_path):
     """PyBullet envs cannot restore their state: a resumed off-road run resets them and carries on."""
     cfg = load_profile("smoke").run_config("offroad", "rtw", 0)
