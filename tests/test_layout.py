@@ -36,7 +36,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
         ),
     ),
     ("experiments", ("rtw.profile", "rtw.experiments", "rtw.backends", "rtw.sweep_progress", "rtw.parking")),
-    ("report", ("rtw.report", "rtw.figures")),
+    ("report", ("rtw.report",)),
     ("cli", ("rtw.notebooks", "rtw.cli", "rtw.__main__")),
 ]
 """Lowest first. A module may import from its own layer and the ones below, never from above; a name
