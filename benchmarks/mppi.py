@@ -34,6 +34,8 @@ import torch  # noqa: E402
 from pytorch_mppi import MPPI as TorchMPPI  # noqa: E402
 
 import rtw.envs  # noqa: E402
+from rtw.envs.offroad.vehicle_casadi import roll_pitch_numpy, step_numpy  # noqa: E402
+from rtw.envs.offroad.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table  # noqa: E402
 from rtw.mppi import (  # noqa: E402
     MPPI,
     NAV_MPPI_CONFIG,
@@ -46,8 +48,6 @@ from rtw.mppi import (  # noqa: E402
     unicycle_rollout,
     unicycle_step,
 )
-from rtw.vehicle import roll_pitch_numpy, step_numpy  # noqa: E402
-from rtw.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table  # noqa: E402
 
 torch.set_num_threads(1)
 K, T = 800, 20
@@ -121,7 +121,7 @@ class TorchNav:
 
 
 class TorchOffroad:
-    """``rtw.vehicle.step_numpy`` and :class:`OffroadCost` (footprint roll/pitch) in PyTorch."""
+    """``rtw.envs.offroad.vehicle_casadi.step_numpy`` and :class:`OffroadCost` (footprint roll/pitch) in PyTorch."""
 
     def __init__(self, view: Any, cost: OffroadCost, dtype: torch.dtype) -> None:
         self.view, self.np_cost, self.dtype = view, cost, dtype

@@ -10,7 +10,7 @@ never see):
   and the goal position; dynamics: the exact unicycle at the env's limits.
 - offroad: the whole terrain heightfield (heights, roll and pitch of its surface), the exact pose and
   speed, the goal, and the identified vehicle-model parameters; dynamics: the NumPy bicycle twin of
-  :mod:`rtw.vehicle` (the PyBullet car is the plant, so the model is approximate).
+  :mod:`rtw.envs.offroad.vehicle_casadi` (the PyBullet car is the plant, so the model is approximate).
 
 Usage: ``python benchmarks/mppi_success.py [--nav N] [--offroad N] [--n-envs E] [--straight-line-goal]``
 (defaults: the full held-out sets, 100 maps and 30 terrains, 4 envs). ``--straight-line-goal`` runs the
@@ -29,8 +29,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from rtw.controllers import Controller  # noqa: E402
-from rtw.episodes import evaluate_controller, summarize  # noqa: E402
+from rtw.evaluation.controllers import Controller  # noqa: E402
+from rtw.evaluation.protocol import evaluate_controller, summarize  # noqa: E402
 from rtw.mppi import make_controller  # noqa: E402
 
 
@@ -69,15 +69,15 @@ def evaluate_mppi(
     **overrides: Any,
 ) -> dict[str, Any]:
     """Play each of the first ``n_instances`` held-out instances of ``task`` once with ``controller``
-    (default: the task's MPPI) through :func:`rtw.episodes.evaluate_controller`.
+    (default: the task's MPPI) through :func:`rtw.evaluation.protocol.evaluate_controller`.
 
     :param task: ``"nav"`` or ``"offroad"``.
     :param n_instances: eval instances ``0 .. n_instances - 1``, each played once.
     :param n_envs: parallel envs (the controller plans for each in turn).
-    :param controller: any :class:`rtw.controllers.Controller`; MPPI by default.
+    :param controller: any :class:`rtw.evaluation.controllers.Controller`; MPPI by default.
     :param seed: env seed and controller seed.
     :param overrides: task config fields passed to ``rtw.envs.make``.
-    :returns: ``{"task", "n", "success_rate", "summary" (Table II columns, rtw.episodes.summarize),
+    :returns: ``{"task", "n", "success_rate", "summary" (Table II columns, rtw.evaluation.protocol.summarize),
         "means" (mean of every episode metric), "episodes", "wall_s", "ms_per_plan"}``.
     """
     if n_instances < 1:

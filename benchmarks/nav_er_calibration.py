@@ -22,10 +22,10 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor
 
-from rtw.controllers import PolicyController
 from rtw.envs import navigation as nav
-from rtw.episodes import evaluate_controller
-from rtw.ppo import make_ppo
+from rtw.evaluation.controllers import PolicyController
+from rtw.evaluation.protocol import evaluate_controller
+from rtw.method.ppo import make_ppo
 
 
 class _Budget(BaseCallback):

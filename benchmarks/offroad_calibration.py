@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rtw.controllers import StraightAtGoalController
-from rtw.envs.offroad import EVAL_INSTANCES, OffroadConfig, OffroadEnv
-from rtw.results import bootstrap_ci
+from rtw.analysis.results import bootstrap_ci
+from rtw.envs.offroad.config import OffroadConfig
+from rtw.envs.offroad.env import EVAL_INSTANCES, OffroadEnv
+from rtw.evaluation.controllers import StraightAtGoalController
 
 
 def run(speed: float, n: int, cfg: OffroadConfig) -> dict:

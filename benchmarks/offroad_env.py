@@ -33,8 +33,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rtw.controllers import StraightAtGoalController  # noqa: E402
-from rtw.envs.offroad import OffroadConfig, make_vec  # noqa: E402
+from rtw.envs.offroad.config import OffroadConfig  # noqa: E402
+from rtw.envs.offroad.env import make_vec
+from rtw.evaluation.controllers import StraightAtGoalController  # noqa: E402
 
 
 def _proc_cpu_s(pid: int) -> float:
@@ -84,7 +85,7 @@ def step_reset_split(steps: int, cfg: OffroadConfig) -> dict[str, float]:
     parallel: with step time ``s``, reset time ``R`` and ``q`` resets per step, 2 workers with free
     IPC reach at most ``2 (s + q R) / (s + 2 q R)`` (Amdahl, reset share ``q R / (s + q R)`` serial).
     """
-    from rtw.envs.offroad import OffroadEnv
+    from rtw.envs.offroad.env import OffroadEnv
 
     env = OffroadEnv(cfg, split="train", seed=0)
     drive = StraightAtGoalController(3.0, cfg)

@@ -22,9 +22,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from rtw.controllers import StraightAtGoalController  # noqa: E402
-from rtw.envs.offroad import OffroadConfig  # noqa: E402
-from rtw.episodes import evaluate_controller  # noqa: E402
+from rtw.envs.offroad.config import OffroadConfig  # noqa: E402
+from rtw.evaluation.controllers import StraightAtGoalController  # noqa: E402
+from rtw.evaluation.protocol import evaluate_controller  # noqa: E402
 
 BASE = {"body_collision": True}
 VARIANTS: dict[str, dict] = {
@@ -53,7 +53,7 @@ def summary(episodes: list[dict], reference: list[dict] | None) -> dict:
 
 def flat_tilt_and_speed(overrides: dict, steps: int = 1500) -> tuple[float, float]:
     """p99 of max(|roll|, |pitch|) (deg) at 4 m/s on flat ground after 0.5 s, and steps/s."""
-    from rtw.envs.offroad import OffroadEnv
+    from rtw.envs.offroad.env import OffroadEnv
 
     cfg = OffroadConfig.from_overrides(**overrides)
     env = OffroadEnv(cfg.from_overrides(cfg, difficulty=0.0), split="eval", instances=list(range(10)))

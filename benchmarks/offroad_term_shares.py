@@ -3,7 +3,7 @@
 For the committed runs' form (speed, stall and tilt per second, clip 10) and the paper's per-step
 form, with and without the clip, on the offroad_paper task (body colliding, extended observation):
 the straight-at-goal heuristic (2 m/s) and privileged MPPI drive the first ``--n`` held-out terrains
-with the expert weights (see :mod:`rtw.term_shares`).
+with the expert weights (see :mod:`rtw.evaluation.term_shares`).
 
     python benchmarks/offroad_term_shares.py [--n 30] [--no-mppi]
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from rtw.term_shares import term_shares
+from rtw.evaluation.term_shares import term_shares
 
 TASK = {"body_collision": True, "far_patch_forward_m": (4.5, 8.0), "obs_body_rates": True}
 FORMS = {

@@ -1,6 +1,6 @@
 """The RTW teacher alone, on a reward that ignores its weights: does its policy drift anyway?
 
-Drives :class:`rtw.teacher.Teacher` through ``ask`` / ``tell`` with synthetic iteration statistics:
+Drives :class:`rtw.method.teacher.Teacher` through ``ask`` / ``tell`` with synthetic iteration statistics:
 a success rate of 0.7 (``constant``) or rising 0.3 -> 0.9 over the run (``rising``), plus Gaussian
 noise of std 0.036 (the nav success rate's residual noise), auxiliary means 0.1 ± 0.01, whatever the
 weights; Table I's nav teacher (10 transitions per update, 10 epochs, lr 3e-4, γ 0.9, reward lag 1)
@@ -24,7 +24,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from rtw.teacher import teacher_drift  # noqa: E402
+from rtw.method.teacher import teacher_drift  # noqa: E402
 
 SETTINGS = {
     "paper K=3": dict(n_aux=3),

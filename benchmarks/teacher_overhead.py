@@ -27,9 +27,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-import rtw.training  # noqa: E402
-from rtw.experiments import load_profile  # noqa: E402
-from rtw.teacher import Teacher  # noqa: E402
+import rtw.train.loop  # noqa: E402
+from rtw.method.teacher import Teacher  # noqa: E402
+from rtw.sweep.profiles import load_profile  # noqa: E402
 
 
 class TimedTeacher(Teacher):
@@ -61,7 +61,7 @@ def per_iteration_seconds(
     cfg.eval.every_iterations = 0
     cfg.checkpoint_every = 10**9
     with tempfile.TemporaryDirectory() as d:
-        rtw.training.Run(cfg, d).train()
+        rtw.train.loop.Run(cfg, d).train()
         df = pd.read_csv(os.path.join(d, "progress.csv"))
     return np.diff(df["cpu_s"].to_numpy())[2:], np.diff(df["wall_s"].to_numpy())[2:]
 
@@ -73,7 +73,7 @@ def main() -> None:
     p.add_argument("--iterations", type=int, default=30)
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
-    rtw.training.Teacher = TimedTeacher  # the training loop builds this class for method "rtw"
+    rtw.train.loop.Teacher = TimedTeacher  # the training loop builds this class for method "rtw"
     t0 = time.perf_counter()
     per_iteration_seconds(a.task, "er", a.profile, a.iterations, a.seed)  # warm-up: map cache, imports
     cpu = {"er": [], "rtw": []}

@@ -1,15 +1,16 @@
-"""Identify the bicycle model of :mod:`rtw.vehicle` from PyBullet drives and report its prediction error.
+"""Identify the bicycle model of :mod:`rtw.envs.offroad.vehicle_casadi` from PyBullet drives and report its
+prediction error.
 
-Logs drives of the PyBullet car (:class:`rtw.envs.offroad.OffroadEnv`) under random piecewise-constant
+Logs drives of the PyBullet car (:class:`rtw.envs.offroad.env.OffroadEnv`) under random piecewise-constant
 controls (steer in ±max_steer, speed command in [0.5, v_max], each held 0.5-1.5 s) on moderately
 rough train terrains, fits ``tau_speed, speed_gain, slope_gain, steer_gain, understeer`` with
-``casadi.nlpsol('ipopt')`` (:func:`rtw.vehicle.identify`, 1 s windows), and reports the 1 s and 2 s
+``casadi.nlpsol('ipopt')`` (:func:`rtw.envs.offroad.vehicle_casadi.identify`, 1 s windows), and reports the 1 s and 2 s
 open-loop position error on held-out drives (other terrains) for the initial guess and the fit.
 
     python benchmarks/vehicle_identification.py [--drives 10] [--difficulty 0.6]
 
 Last stdout line: JSON with the fitted values and the errors. The fitted values are the defaults of
-:class:`rtw.vehicle.VehicleParams`.
+:class:`rtw.envs.offroad.vehicle_casadi.VehicleParams`.
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from rtw.envs.offroad import OffroadConfig, OffroadEnv  # noqa: E402
-from rtw.vehicle import FIT_NAMES, DriveLog, VehicleParams, identify, open_loop_error  # noqa: E402
+from rtw.envs.offroad.config import OffroadConfig  # noqa: E402
+from rtw.envs.offroad.env import OffroadEnv
+from rtw.envs.offroad.vehicle_casadi import FIT_NAMES, DriveLog, VehicleParams, identify, open_loop_error  # noqa: E402
 
 
 def log_drives(

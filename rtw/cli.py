@@ -60,7 +60,7 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from rtw.experiments import KNOWN_METHODS, PROXY_TASK, known_tasks
+    from rtw.sweep.profiles import KNOWN_METHODS, PROXY_TASK, known_tasks
 
     tasks, methods = known_tasks(), KNOWN_METHODS
     fmt = _Formatter
@@ -183,7 +183,8 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument(
         "--grids",
         help="navigation: a .npy occupancy grid (0 free, 1 occupied; or a stack n x rows x cols) or a .npz of "
-        "them, played once each instead of the held-out maps (rtw.envs.maps.load_grid) (default: the held-out maps)",
+        "them, played once each instead of the held-out maps (rtw.envs.navigation.maps.load_grid) "
+        "(default: the held-out maps)",
     )
     e.add_argument("--cell-size", type=_number_above(0), default=0.15, help="size of a grid cell (m), with --grids")
     e.add_argument("--transpose", action="store_true", help="with --grids: rows, not columns, are the travel direction")
@@ -263,7 +264,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _print_json(obj: Any, indent: int | None = None) -> None:
     """Print ``obj`` as strict JSON: NaN and infinities (undefined values) become ``null``."""
-    from rtw.runfiles import strict_json
+    from rtw.runs.files import strict_json
 
     print(strict_json(obj, indent=indent))
 
@@ -301,12 +302,12 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 STOPPABLE = ("train", "sweep", "evaluate")
 """The commands that Ctrl-C (SIGINT) and SIGTERM stop at a clean point, in one line, with a last
-checkpoint (:mod:`rtw.interrupt`); a second signal exits at once. Others stop as Python does."""
+checkpoint (:mod:`rtw.runs.interrupt`); a second signal exits at once. Others stop as Python does."""
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    from rtw import interrupt
+    from rtw.runs import interrupt
 
     try:
         _check_outputs(args)
@@ -324,10 +325,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
-    from rtw import experiments
+    from rtw.sweep import jobs as experiments
 
     if args.command == "train":
-        from rtw import interrupt
+        from rtw.runs import interrupt
 
         job = experiments.Job(args.task, args.method, args.seed)
         try:
@@ -406,7 +407,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                 print(text)
         return 0
     if args.command == "park":
-        from rtw.parking import park
+        from rtw.sweep.parking import park
 
         for name in experiments.profile_names(args.profile):
             profile = experiments.load_profile(name)
@@ -419,7 +420,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                 print(f"not parked: {folder} was trained with another config than profile {profile.name!r}'s")
         return 0
     if args.command == "evaluate":
-        from rtw.evaluate import evaluate_run, evaluate_trained
+        from rtw.evaluation.student import evaluate_run, evaluate_trained
 
         path = Path(args.run)
         if path.is_dir() and (path / "checkpoint.pt").exists() and args.instances is None and args.grids is None:
@@ -427,14 +428,14 @@ def _dispatch(args: argparse.Namespace) -> int:
         else:
             result = evaluate_trained(path, args.task, args.instances, args.grids, args.cell_size, args.transpose)
         if args.json_out:
-            from rtw.runfiles import write_json
+            from rtw.runs.files import write_json
 
             write_json(Path(args.json_out), result)
         _print_json(result["summary"], indent=2)
         return 0
     if args.command == "collect":
         from rtw.report import write_data_readme
-        from rtw.results import collect
+        from rtw.sweep.collect import collect
 
         written = []
         for name in experiments.profile_names(args.profile):
@@ -444,7 +445,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"collected {len(written)} files into {args.data}/")
         return 0
     if args.command == "video":
-        from rtw.video import make_video
+        from rtw.evaluation.video import make_video
 
         made = make_video(
             args.run,

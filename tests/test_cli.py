@@ -9,8 +9,10 @@ from pathlib import Path
 import pytest
 
 from rtw import cli
-from rtw.experiments import CONTROLLER_METHODS, Job, _job_summary, job_state, run_job, sweep
-from rtw.training import METHODS
+from rtw.sweep.jobs import _job_summary, job_state, run_job
+from rtw.sweep.profiles import CONTROLLER_METHODS, Job
+from rtw.sweep.runner import sweep
+from rtw.train.loop import METHODS
 
 
 def strict_json(text: str):
@@ -122,8 +124,8 @@ def test_the_python_api_refuses_bad_jobs_before_making_folders(tmp_path):
 
 def test_the_largest_seed_seeds_every_weight_source():
     from rtw import envs
-    from rtw.runconfig import RunConfig
-    from rtw.training import make_weight_source
+    from rtw.runs.config import RunConfig
+    from rtw.train.loop import make_weight_source
 
     for method in METHODS:  # the teacher's seed is the run's + 1, wrapped into NumPy's range
         make_weight_source(RunConfig(task="tiny", method=method, seed=2**32 - 1), envs.reward_spec("tiny"))
@@ -132,8 +134,8 @@ def test_the_largest_seed_seeds_every_weight_source():
 
 
 def test_training_refuses_bad_env_overrides_before_making_its_folder(tmp_path):
-    from rtw.runconfig import RunConfig
-    from rtw.training import train
+    from rtw.runs.config import RunConfig
+    from rtw.train.loop import train
 
     with pytest.raises(ValueError, match="NavConfig.n_beams must be > 0, got 0"):
         train(RunConfig(task="nav", env={"n_beams": 0}), tmp_path / "run")
@@ -201,7 +203,7 @@ def test_a_changed_config_is_refused_without_extend(tmp_path, capsys):
 
 
 def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys, monkeypatch):
-    from rtw.experiments import profile_names
+    from rtw.sweep.profiles import profile_names
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "landscape").mkdir()  # a folder here without profiles does not hide rtw/profiles/landscape
@@ -249,9 +251,9 @@ def test_output_paths_that_cannot_be_written_are_refused_before_any_work(tmp_pat
 
 
 def test_a_corrupt_run_file_is_named(tmp_path, capsys):
-    from rtw.experiments import load_profile
-    from rtw.results import final_table
-    from rtw.runfiles import write_json
+    from rtw.analysis.results import final_table
+    from rtw.runs.files import write_json
+    from rtw.sweep.profiles import load_profile
 
     folder = Job("tiny", "er", 0).folder(tmp_path, "smoke")
     folder.mkdir(parents=True)

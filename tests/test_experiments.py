@@ -5,9 +5,19 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from rtw import experiments
-from rtw.experiments import Job, job_state, load_profile, sweep
-from rtw.results import aggregate, bootstrap_ci, final_table, iqm, progress_table, steps_to_threshold, threshold_summary
+from rtw.analysis.results import (
+    aggregate,
+    bootstrap_ci,
+    final_table,
+    iqm,
+    progress_table,
+    steps_to_threshold,
+    threshold_summary,
+)
+from rtw.sweep import jobs as experiments
+from rtw.sweep.jobs import job_state
+from rtw.sweep.profiles import Job, load_profile
+from rtw.sweep.runner import sweep
 
 
 def test_smoke_sweep_runs_end_to_end_and_resumes_only_missing(tmp_path):
@@ -47,7 +57,7 @@ def test_a_job_held_by_a_live_process_is_skipped_and_a_stale_lock_taken_over(tmp
     import subprocess
     import sys
 
-    from rtw.experiments import run_job
+    from rtw.sweep.jobs import run_job
 
     job = Job("tiny", "er", 0)
     folder = job.folder(tmp_path, "smoke")
@@ -223,7 +233,7 @@ def test_collect_accepts_a_profile_file(tmp_path):
 
 
 def test_the_straight_at_goal_baseline_is_a_sweep_job(tmp_path):
-    from rtw.experiments import run_job
+    from rtw.sweep.jobs import run_job
 
     profile = tmp_path / "floor.toml"
     profile.write_text('extends = "smoke"\n[sweep]\ntasks = ["offroad"]\nmethods = []\nseeds = [0]\nheuristic = true\n')
@@ -250,7 +260,7 @@ def test_sweep_shows_and_logs_the_runs_in_flight(tmp_path):
 
 
 def test_in_flight_line_reads_progress_of_a_locked_run(tmp_path):
-    from rtw.sweep_progress import read_in_flight
+    from rtw.sweep.progress import read_in_flight
 
     folder = tmp_path / "run"
     folder.mkdir()
@@ -278,10 +288,10 @@ def test_parked_runs_resume_on_another_machine(tmp_path):
     runs/ elsewhere: the result equals the uninterrupted run (nav resumes step for step)."""
     import pandas as pd
 
-    from rtw.experiments import status
-    from rtw.parking import park
-    from rtw.results import collect
-    from rtw.training import Run
+    from rtw.sweep.collect import collect
+    from rtw.sweep.parking import park
+    from rtw.sweep.plan import status
+    from rtw.train.loop import Run
 
     job = Job("nav", "rtw", 0)
     profile = tmp_path / "parktest.toml"
@@ -355,7 +365,7 @@ def _fake_run(folder, rows: int, started: str = "t0", config: dict | None = None
 
 
 def test_parking_never_goes_back_and_never_resumes_another_config(tmp_path):
-    from rtw.parking import park, parked, unpark
+    from rtw.sweep.parking import park, parked, unpark
 
     run = Path("p") / "nav" / "rtw" / "seed0"
     data, inflight = tmp_path / "data", tmp_path / "data" / "_inflight"
@@ -378,7 +388,7 @@ def test_parking_never_goes_back_and_never_resumes_another_config(tmp_path):
 
 
 def test_a_parked_retrain_of_a_committed_run_is_still_resumed(tmp_path):
-    from rtw.parking import park, parked, unpark
+    from rtw.sweep.parking import park, parked, unpark
 
     run = Path("p") / "nav" / "er" / "seed0"
     data = tmp_path / "data"
@@ -485,18 +495,18 @@ def test_write_json_turns_undefined_numbers_into_null(tmp_path):
 
     import numpy as np
 
-    from rtw.runfiles import write_json
+    from rtw.runs.files import write_json
 
     write_json(tmp_path / "x.json", {"a": float("nan"), "b": [np.float32(np.inf), np.int64(3)], "c": np.array([1.5])})
     assert json.loads((tmp_path / "x.json").read_text()) == {"a": None, "b": [None, 3], "c": [1.5]}
 
 
 def test_no_job_starts_once_a_stop_is_requested(tmp_path):
-    """After a Ctrl-C or SIGTERM (rtw.interrupt) a sweep's worker starts no job, and a sweep stops at once,
+    """After a Ctrl-C or SIGTERM (rtw.runs.interrupt) a sweep's worker starts no job, and a sweep stops at once,
     in one line (tests/test_interrupt.py stops real sweeps)."""
     import signal
 
-    from rtw import interrupt
+    from rtw.runs import interrupt
 
     interrupt.request(signal.SIGTERM)
     try:

@@ -1,5 +1,5 @@
 """Ctrl-C (SIGINT) and SIGTERM stop a real ``rtw sweep`` and ``rtw train`` at once, in one line, each
-interrupted run with a last checkpoint it resumes from; nothing trains on (rtw.interrupt)."""
+interrupted run with a last checkpoint it resumes from; nothing trains on (rtw.runs.interrupt)."""
 
 from __future__ import annotations
 
@@ -15,9 +15,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from rtw.checkpoints import load_checkpoint
-from rtw.experiments import Job, job_state, load_profile, sweep
-from rtw.training import train
+from rtw.runs.checkpoints import load_checkpoint
+from rtw.sweep.jobs import job_state
+from rtw.sweep.profiles import Job, load_profile
+from rtw.sweep.runner import sweep
+from rtw.train.loop import train
 
 REPO = Path(__file__).resolve().parent.parent
 TIME_COLUMNS = ["wall_s", "rollout_s", "cpu_s"]

@@ -1,4 +1,4 @@
-"""The house rules of ``rtw/``: imports flow one way through the layers, no cycles, no module over 600
+"""The house rules of ``rtw/``: imports flow one way through the layers, no cycles, no module over 500
 lines, and reading results does not load torch."""
 
 from __future__ import annotations
@@ -13,37 +13,28 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "rtw"
 
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    (
-        "base",
-        ("rtw", "rtw.rewards", "rtw.config", "rtw.gridpaths", "rtw.vehicle_numpy", "rtw.vehicle", "rtw.interrupt"),
-    ),
-    ("envs/shaping", ("rtw.envs", "rtw.shaping")),
-    (
-        "weights/teacher",
-        ("rtw.weights", "rtw.runconfig", "rtw.ppo", "rtw.teacher", "rtw.controllers", "rtw.episodes", "rtw.mppi"),
-    ),
-    ("training", ("rtw.runfiles", "rtw.checkpoints", "rtw.student", "rtw.training", "rtw.policies")),
-    (
-        "evaluate/results",
-        (
-            "rtw.evaluate",
-            "rtw.results",
-            "rtw.proxy",
-            "rtw.calibration",
-            "rtw.term_shares",
-            "rtw.teacher_signal",
-            "rtw.video",
-        ),
-    ),
-    ("experiments", ("rtw.profile", "rtw.experiments", "rtw.backends", "rtw.sweep_progress", "rtw.parking")),
+    ("base", ("rtw", "rtw.checks")),
+    ("method", ("rtw.method",)),
+    ("envs", ("rtw.envs",)),
+    ("planners", ("rtw.mppi",)),
+    ("runs", ("rtw.runs",)),
+    ("evaluation", ("rtw.evaluation",)),
+    ("train", ("rtw.train",)),
+    ("analysis", ("rtw.analysis",)),
+    ("sweep", ("rtw.sweep",)),
     ("report", ("rtw.report",)),
     ("cli", ("rtw.notebooks", "rtw.cli", "rtw.__main__")),
 ]
-"""Lowest first. A module may import from its own layer and the ones below, never from above; a name
-stands for the module and, if it is a package, everything inside it (the longest name wins). ``rtw``
-itself (its ``__init__``, which exports :class:`rtw.RewardSpec`) is the package root only."""
+"""The packages of ``rtw/``, lowest first: a module may import from its own package and the ones below,
+never from above. A name stands for the module and, if it is a package, everything inside it (the longest
+name wins). ``rtw`` itself (its ``__init__``, which exports :class:`rtw.RewardSpec`) is the package root
+only. The method knows no task; the tasks know no planner, run or student; a run's files know no
+evaluation; evaluation knows no training loop; nothing below the sweep knows a profile."""
 
-MAX_LINES = 600
+MAX_TOP_LEVEL = 5
+"""Modules directly in ``rtw/`` besides its packages (``__init__``, ``__main__``, ``cli``, ...)."""
+
+MAX_LINES = 500
 OVERSIZE: dict[str, int] = {}
 """Modules allowed over :data:`MAX_LINES` for now, at most this long (none)."""
 
@@ -93,9 +84,10 @@ def test_every_module_has_a_layer():
         layer_of(name)
 
 
-ROOT_IMPORTS = {"rtw.envs.registration"}
+ROOT_IMPORTS = {"rtw.envs.registration", "rtw.method.rewards"}
 """What ``rtw/__init__`` may import from above the base layer: the Gymnasium ids are registered on
-``import rtw`` (string entry points; the registration module loads no task, torch nor PyBullet)."""
+``import rtw`` (string entry points; the registration module loads no task, torch nor PyBullet), and
+``rtw.RewardSpec`` is the short public name the README shows."""
 
 
 def test_imports_never_go_up_a_layer():
@@ -132,8 +124,14 @@ def test_no_import_cycles():
 
 def test_vehicle_models_know_nothing_of_the_envs():
     g = graph()
-    for name in ("rtw.vehicle", "rtw.vehicle_numpy"):
-        assert not {m for m in g[name] if m.startswith("rtw.envs")}, name
+    models = {"rtw.envs.offroad.vehicle_casadi", "rtw.envs.offroad.vehicle_numpy"}
+    for name in models:
+        assert not {m for m in g[name] if m.startswith("rtw.envs") and m not in models}, name
+
+
+def test_few_top_level_modules():
+    top = sorted(p.name for p in PACKAGE.glob("*.py"))
+    assert len(top) <= MAX_TOP_LEVEL, f"rtw/ holds {len(top)} modules besides its packages: {top}"
 
 
 @pytest.mark.parametrize("name", sorted(modules()))
@@ -145,12 +143,12 @@ def test_no_module_is_too_big(name):
 
 
 TORCH_FREE = (
-    "rtw.results",
-    "rtw.teacher_signal",
-    "rtw.runconfig",
-    "rtw.runfiles",
+    "rtw.analysis.results",
+    "rtw.analysis.teacher_signal",
+    "rtw.runs.config",
+    "rtw.runs.files",
     "rtw.envs",
-    "rtw.config",
+    "rtw.checks",
     "rtw.report",
 )
 """Modules that read configs, run folders and results: importing them must not load the training stack."""

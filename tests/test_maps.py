@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from rtw.envs import maps
+from rtw.envs.navigation import maps
 
 CFG = maps.MapConfig()
 

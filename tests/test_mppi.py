@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 
 import rtw.envs
-from rtw.controllers import Controller
-from rtw.envs.terrain import Terrain
-from rtw.episodes import evaluate_controller
+from rtw.envs.offroad.terrain import Terrain
+from rtw.envs.offroad.vehicle_casadi import VehicleParams, roll_pitch_numpy, step_numpy
+from rtw.envs.offroad.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table
+from rtw.evaluation.controllers import Controller
+from rtw.evaluation.protocol import evaluate_controller
 from rtw.mppi import (
     MPPI,
     NAV_MPPI_CONFIG,
@@ -27,8 +29,6 @@ from rtw.mppi import (
     unicycle_rollout,
     unicycle_step,
 )
-from rtw.vehicle import VehicleParams, roll_pitch_numpy, step_numpy
-from rtw.vehicle_numpy import HeightTable, roll_pitch_table, rollout_table
 
 
 @dataclass
@@ -422,7 +422,7 @@ class _NoMapEnv:
 
 
 def test_sensor_only_mppi_crosses_held_out_maps_without_the_map():
-    from rtw.episodes import run_episodes
+    from rtw.evaluation.protocol import run_episodes
     from rtw.mppi.local import NavLocalMPPIController
 
     ctrl = NavLocalMPPIController(seed=0)
@@ -454,7 +454,7 @@ def test_offroad_cost_sees_a_rock_under_the_chassis_only_when_the_body_collides(
     """High-centring: a ridge between the wheels, 10 cm tall, under the chassis of a state on it."""
     from types import SimpleNamespace
 
-    from rtw.envs.terrain import Terrain
+    from rtw.envs.offroad.terrain import Terrain
     from rtw.mppi.offroad import OffroadCost
 
     ridge = Terrain.from_function(lambda x, y: 0.10 * ((np.abs(x - 1.0) < 0.15) & (np.abs(y) < 0.004)), 8.0, 0.01)

@@ -7,9 +7,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from rtw import envs as registry
-from rtw.envs import maps
 from rtw.envs import navigation as nav
-from rtw.envs.navigation import lidar
+from rtw.envs.navigation import lidar, maps
 
 CFG = maps.MapConfig()
 

@@ -4,17 +4,11 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from rtw.envs.offroad import (
-    EVAL_INSTANCES,
-    METRICS,
-    REWARD_SPEC,
-    OffroadConfig,
-    OffroadEnv,
-    OffroadPlannerView,
-    make_vec,
-)
-from rtw.envs.terrain import Terrain
-from rtw.vehicle import VehicleParams
+from rtw.envs.offroad.config import OffroadConfig
+from rtw.envs.offroad.env import EVAL_INSTANCES, METRICS, REWARD_SPEC, OffroadEnv, make_vec
+from rtw.envs.offroad.terrain import Terrain
+from rtw.envs.offroad.vehicle_casadi import VehicleParams
+from rtw.envs.offroad.view import OffroadPlannerView
 
 CFG = OffroadConfig()
 K = CFG.patch_shape[0] * CFG.patch_shape[1]  # patch size of the default observation
@@ -165,7 +159,7 @@ def test_far_patch_and_body_rates_extend_the_observation():
     near, far = obs[: 21 * 21], obs[21 * 21 : cfg.n_patch].reshape(8, 15)
     assert np.all(np.abs(near) < 0.06)  # the step at 6 m is beyond the near patch (4 m)
     assert np.all(far[-3:] > 0.4) and np.all(np.abs(far[0]) < 0.06)  # ... and seen by the far one
-    from rtw.controllers import StraightAtGoalController
+    from rtw.evaluation.controllers import StraightAtGoalController
 
     drive_at_goal = StraightAtGoalController(2.0, cfg)
     for _ in range(10):
@@ -224,7 +218,7 @@ def test_training_replays_cached_terrains():
 
 def test_straight_drive_over_rock_fields_mostly_fails():
     """At the default difficulty the boulder fields stop or flip a car driven straight at 3 m/s."""
-    from rtw.controllers import StraightAtGoalController
+    from rtw.evaluation.controllers import StraightAtGoalController
 
     env = OffroadEnv(CFG, split="eval", instances=list(range(12)))
     drive_straight = StraightAtGoalController(3.0, CFG)
@@ -304,8 +298,8 @@ def test_make_vec_contract_planner_view_and_render():
 
 
 def test_straight_at_goal_controller_steers_at_the_goal():
-    from rtw.controllers import StraightAtGoalController
-    from rtw.envs.offroad import OffroadConfig
+    from rtw.envs.offroad.config import OffroadConfig
+    from rtw.evaluation.controllers import StraightAtGoalController
 
     cfg = OffroadConfig()
     k = cfg.patch_shape[0] * cfg.patch_shape[1]

@@ -56,8 +56,8 @@ def test_pyproject_license_is_an_spdx_string():
 
 
 def test_provenance_names_rtw_s_own_commit_only(wheel, tmp_path):
-    from rtw.runconfig import RunConfig
-    from rtw.runfiles import provenance
+    from rtw.runs.config import RunConfig
+    from rtw.runs.files import provenance
 
     project = tmp_path / "project"  # a user's own repository, rtw installed from the wheel into its .venv
     site = project / ".venv" / "site-packages"
@@ -67,7 +67,7 @@ def test_provenance_names_rtw_s_own_commit_only(wheel, tmp_path):
     for args in (["init", "-q"], ["add", "notes.txt"], ["commit", "-q", "-m", "mine"]):
         subprocess.run([*git, *args], cwd=project, check=True, capture_output=True)
     code = (
-        "import json, rtw.runfiles as r; from rtw.runconfig import RunConfig; "
+        "import json, rtw.runs.files as r; from rtw.runs.config import RunConfig; "
         "print(json.dumps([r.__file__, r.provenance(RunConfig())]))"
     )
     env = {**os.environ, "PYTHONPATH": str(site)}

@@ -10,14 +10,21 @@ import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from rtw.checkpoints import load_policy
 from rtw.cli import main
-from rtw.evaluate import evaluate_trained
-from rtw.experiments import load_profile
-from rtw.policies import evaluate_student, export_student, load_student, read_grids, rollout_nav, shipped_students
-from rtw.results import collect
-from rtw.runfiles import strict_json
-from rtw.training import train
+from rtw.evaluation.policies import (
+    evaluate_student,
+    export_student,
+    load_policy,
+    load_student,
+    read_grids,
+    rollout_nav,
+    shipped_students,
+)
+from rtw.evaluation.student import evaluate_trained
+from rtw.runs.files import strict_json
+from rtw.sweep.collect import collect
+from rtw.sweep.profiles import load_profile
+from rtw.train.loop import train
 
 
 @pytest.fixture(scope="module")

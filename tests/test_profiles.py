@@ -3,10 +3,10 @@ from pathlib import Path
 import pytest
 
 from rtw import envs
-from rtw.experiments import PROFILE_DIR as PROFILES_DIR
-from rtw.experiments import PROFILES, load_profile
 from rtw.report import PAPER_TABLE1
-from rtw.runconfig import RunConfig
+from rtw.runs.config import RunConfig
+from rtw.sweep.profiles import PROFILE_DIR as PROFILES_DIR
+from rtw.sweep.profiles import PROFILES, load_profile
 
 
 def resolved(cfg, key):
@@ -86,7 +86,7 @@ def test_landscape_profiles_differ_from_quick_in_exactly_the_weights():
     from itertools import product
 
     from rtw.envs.navigation import REWARD_SPEC
-    from rtw.training import make_weight_source
+    from rtw.train.loop import make_weight_source
 
     quick = load_profile("quick").run_config("nav", "er", 0).to_dict()
     files = sorted((Path(PROFILES_DIR) / "landscape").glob("nav_landscape_*.toml"))

@@ -14,7 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rtw import report, results
+from rtw import report
+from rtw.analysis import results
 
 AUX = {"nav": ("collision", "progress", "safety"), "offroad": ("progress", "speed", "stall", "tilt")}
 # final success per task x method of the fixture; RTW learns fastest, RR never reaches 80 % on nav
@@ -46,7 +47,7 @@ def _write_run(
         else:
             ep.update(dist_to_goal_m=0.2 if s else 3 * rng.random(), avg_speed_mps=1 + 0.3 * rng.random())
         eps.append(ep)
-    from rtw.episodes import summarize
+    from rtw.evaluation.protocol import summarize
 
     summary = summarize("offroad" if task.startswith("offroad") else task, eps)
     ev = {"task": task, "method": method, "seed": seed, "timesteps": 0 if mppi else 20_000, "summary": summary}
@@ -292,7 +293,7 @@ def test_compute_table_is_the_last_progress_row_of_each_run(made: tuple[Path, Pa
 
 
 def test_runs_parked_in_inflight_are_not_results(tmp_path) -> None:
-    from rtw.results import run_folders
+    from rtw.analysis.results import run_folders
 
     for folder in ("quick/nav/er/seed0", "_inflight/quick/nav/er/seed1"):
         (tmp_path / folder).mkdir(parents=True)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rtw import envs
-from rtw.rewards import RewardSpec
+from rtw.method.rewards import RewardSpec
 
 SPEC = RewardSpec("goal", ("collision", "progress", "safety"))
 

@@ -3,7 +3,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor
 
 from rtw import envs
-from rtw.shaping import RewardWeighting
+from rtw.method.shaping import RewardWeighting
 
 
 def test_shaped_reward_is_what_the_rollout_buffer_holds():

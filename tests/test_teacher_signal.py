@@ -1,4 +1,5 @@
-"""``rtw.teacher_signal``: the power analysis of the teacher's signal, on progress tables whose effect is known."""
+"""``rtw.analysis.teacher_signal``: the power analysis of the teacher's signal, on progress tables whose effect
+is known."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from rtw import teacher_signal as ts
+from rtw.analysis import teacher_signal as ts
 from rtw.report.resultset import bootstrap_footer
 from rtw.report.teacher_signal import detectable_effect, write_teacher_signal
 

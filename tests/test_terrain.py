@@ -4,7 +4,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from rtw.envs.terrain import Terrain, TerrainConfig
+from rtw.envs.offroad.terrain import Terrain, TerrainConfig
 
 
 def body_axes(roll: float, pitch: float, yaw: float) -> np.ndarray:

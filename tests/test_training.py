@@ -4,9 +4,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rtw.checkpoints import load_checkpoint
-from rtw.experiments import load_profile
-from rtw.training import Run, RunConfig, train
+from rtw.runs.checkpoints import load_checkpoint
+from rtw.sweep.profiles import load_profile
+from rtw.train.loop import Run, RunConfig, train
 
 TIME_COLUMNS = ["wall_s", "rollout_s", "cpu_s"]
 
@@ -61,12 +61,14 @@ def test_kill_and_resume_equals_uninterrupted(tmp_path):
 
 @pytest.mark.parametrize("where", ["rollout", "evaluation", "keyboard_interrupt", "short_iteration"])
 def test_a_stop_mid_iteration_checkpoints_the_last_boundary_and_resumes_exactly(tmp_path, monkeypatch, where):
-    """A stop requested (Ctrl-C, SIGTERM: rtw.interrupt) in iteration 7's rollout, or in iteration 8's
+    """A stop requested (Ctrl-C, SIGTERM: rtw.runs.interrupt) in iteration 7's rollout, or in iteration 8's
     periodic evaluation, or a KeyboardInterrupt mid-rollout (a notebook): the run saves the state of that
     iteration's start (not the periodic checkpoint of iteration 6) and resumes to the uninterrupted run.
     Iterations too short to keep a snapshot of their start (short_iteration) run to their end first."""
-    from rtw import episodes, interrupt, training
-    from rtw.training import WeightCallback
+    from rtw.evaluation import protocol as episodes
+    from rtw.runs import interrupt
+    from rtw.train import loop as training
+    from rtw.train.loop import WeightCallback
 
     full = train(tiny_cfg(), tmp_path / "full")
     monkeypatch.setattr(training, "SNAPSHOT_MIN_S", 1e9 if where == "short_iteration" else 0.0)
@@ -284,7 +286,7 @@ def test_a_run_made_before_a_config_field_existed_still_matches_at_its_default()
     """A field added to rtw later (e.g. StudentConfig.clip_reward) is absent from an older run's
     config.json: at its default it still matches, so parked and partial runs resume; another value
     does not."""
-    from rtw.runfiles import config_as_saved, same_config
+    from rtw.runs.files import config_as_saved, same_config
 
     cfg = RunConfig(task="tiny", method="er", seed=0, total_timesteps=1000)
     saved = config_as_saved(cfg)

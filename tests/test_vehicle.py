@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from rtw.envs.terrain import Terrain
-from rtw.vehicle import (
+from rtw.envs.offroad.terrain import Terrain
+from rtw.envs.offroad.vehicle_casadi import (
     FIT_NAMES,
     DriveLog,
     VehicleParams,

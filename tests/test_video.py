@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 
 from rtw.cli import main
-from rtw.controllers import StraightAtGoalController
-from rtw.envs.offroad import OffroadEnv
-from rtw.video import HOLD_LAST_S, record_offroad, write_gif
+from rtw.envs.offroad.env import OffroadEnv
+from rtw.evaluation.controllers import StraightAtGoalController
+from rtw.evaluation.video import HOLD_LAST_S, record_offroad, write_gif
 
 REPO = Path(__file__).resolve().parent.parent
 NAV_STUDENT = REPO / "data" / "quick" / "nav" / "er" / "seed0"

@@ -6,12 +6,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rtw import envs, results
+from rtw import envs
+from rtw.analysis import results
 from rtw.cli import main
 from rtw.envs.gym_tasks import EVAL_SEED_BASE, GYM_TASKS, stream_seed
-from rtw.experiments import Job, load_profile, plan_sweep
 from rtw.report.paper import task_metrics
-from rtw.training import make_weight_source
+from rtw.sweep.plan import plan_sweep
+from rtw.sweep.profiles import Job, load_profile
+from rtw.train.loop import make_weight_source
 
 RL_ZOO3_WALKER2D_PPO = {  # rl-baselines3-zoo hyperparams/ppo.yml, Walker2d-v4 (no policy_kwargs: SB3 defaults)
     "n_envs": 1,

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from rtw.shaping import IterationStats
-from rtw.teacher import Teacher, TeacherConfig, action_to_weights
-from rtw.weights import Fixed, Random, Schedule
+from rtw.method.shaping import IterationStats
+from rtw.method.teacher import Teacher, TeacherConfig, action_to_weights
+from rtw.method.weights import Fixed, Random, Schedule
 
 
 def stats(p=0.1, aux=(0.0, 0.0, 0.0), succ=0.5):
@@ -193,7 +193,7 @@ def test_centred_weights_bound_the_teachers_drift_on_a_reward_that_ignores_them(
     return, so V rises with w and the bootstrap credits larger weights: every weight drifts up on a
     w-independent reward (measured, 16 seeds x 400 decisions: +0.15, +0.10, +0.12). Held centred
     (w - 0.5) the drift is bounded (+0.04, -0.00, -0.03); benchmarks/teacher_drift.py has the rest."""
-    from rtw.teacher import teacher_drift
+    from rtw.method.teacher import teacher_drift
 
     centred = np.array([teacher_drift(3, seed=s, decisions=300, center_weights=True) for s in range(6)])
     paper = np.array([teacher_drift(3, seed=s, decisions=300) for s in range(6)])

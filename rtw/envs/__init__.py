@@ -1,6 +1,6 @@
 """The tasks, behind one registry: ``make(task, n_envs, seed, split, instances, **overrides)``.
 
-Every task module exposes ``REWARD_SPEC`` (its :class:`rtw.rewards.RewardSpec`), ``METRICS`` (the
+Every task module exposes ``REWARD_SPEC`` (its :class:`rtw.method.rewards.RewardSpec`), ``METRICS`` (the
 episode-metric names it writes to ``info["metrics"]`` at episode end, Table II columns first),
 ``EVAL_INSTANCES`` (size of the full held-out set) and ``make_vec(...)`` returning an SB3 ``VecEnv``.
 Modules are imported lazily so that ``import rtw.envs`` does not load PyBullet (nor torch). The
@@ -19,14 +19,14 @@ from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 from rtw.envs.gym_tasks import GYM_TASKS, GymTask
-from rtw.rewards import RewardSpec
+from rtw.method.rewards import RewardSpec
 
 if TYPE_CHECKING:  # importing SB3 loads torch: ``import rtw`` (Gymnasium ids) stays light
     from stable_baselines3.common.vec_env import VecEnv
 
 TASKS: dict[str, str] = {
     "nav": "rtw.envs.navigation",
-    "offroad": "rtw.envs.offroad",
+    "offroad": "rtw.envs.offroad.env",
     "tiny": "rtw.envs.tiny",
     **{name: "rtw.envs.gym_tasks" for name in GYM_TASKS},
 }
@@ -34,7 +34,7 @@ TASKS: dict[str, str] = {
 SPLITS = ("train", "eval")
 _CONFIGS = {
     "nav": ("rtw.envs.navigation.config", "NavConfig"),
-    "offroad": ("rtw.envs.offroad_config", "OffroadConfig"),
+    "offroad": ("rtw.envs.offroad.config", "OffroadConfig"),
     "tiny": ("rtw.envs.tiny", "TinyConfig"),
 }
 

@@ -2,7 +2,7 @@
 
 Gymnasium's MuJoCo v5 environments report every term of their reward on every step
 (``info["reward_forward"]``, ``info["reward_ctrl"]``, ...), each already multiplied by the env's own
-coefficient, and their reward is the sum of the terms: RTW's convention (:mod:`rtw.rewards`). Such an
+coefficient, and their reward is the sum of the terms: RTW's convention (:mod:`rtw.method.rewards`). Such an
 env becomes a task of :data:`rtw.envs.TASKS` by one entry of :data:`GYM_TASKS`:
 
 ===============  ==================  =======  ==============  ==========================================
@@ -23,7 +23,7 @@ names the ``info`` key of a term that is not ``reward_<term>``. The env's packag
   (``2**31 + k``): the two seed ranges are disjoint. With ``instances``, env ``i`` plays
   ``instances[i], instances[i + n_envs], ...`` in turn, each from its own seed (what evaluation does).
   The seed a caller passes to ``reset`` (SB3 seeds its envs so) is ignored: the split decides.
-- **Episode metrics** (``info["metrics"]`` at an episode's end; :func:`rtw.episodes.summarize` averages
+- **Episode metrics** (``info["metrics"]`` at an episode's end; :func:`rtw.evaluation.protocol.summarize` averages
   them): ``success`` (the episode reached the time limit without terminating: the walker did not fall;
   always 1 for envs that never terminate), ``time_s``, ``n_steps``, ``env_return`` (the env's own reward
   summed: ER's return), ``primary_return`` (the primary term summed), ``return_<term>`` for every term,
@@ -44,8 +44,8 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from rtw.config import check_names
-from rtw.rewards import RewardSpec
+from rtw.checks import check_names
+from rtw.method.rewards import RewardSpec
 
 if TYPE_CHECKING:  # importing SB3 loads torch: ``import rtw.envs`` stays light
     from stable_baselines3.common.vec_env import VecEnv

@@ -29,8 +29,8 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
-from rtw.config import check_fields
-from rtw.rewards import RewardSpec
+from rtw.checks import check_fields
+from rtw.method.rewards import RewardSpec
 
 REWARD_SPEC = RewardSpec("goal", ("progress", "lure"))
 METRICS = ("success", "time_s", "dist_to_goal_m", "instance")
@@ -203,3 +203,52 @@ def make_vec(
     """
     offset = 1_000_000 if split == "eval" else 0
     return TinyVecEnv(n_envs, seed + offset, TinyConfig.from_overrides(None, **overrides))
+
+
+class TinyCorridorEnv(gym.Env):
+    """The tiny corridor task as one ``gymnasium.Env``.
+
+    One :class:`rtw.envs.tiny.TinyVecEnv` with a single corridor inside: ``reset(seed=s)`` rebuilds it
+    with seed ``s`` (the split's offset applied), ``step`` returns the episode's last observation
+    (not the vector env's auto-reset one), ``terminated`` at the goal and ``truncated`` at the timeout.
+    ``info`` carries ``reward_goal``, ``reward_progress``, ``reward_lure`` and, at the end of an
+    episode, ``is_success`` and ``metrics``.
+
+    :param split: ``"train"`` or ``"eval"`` seed range.
+    :param overrides: :class:`rtw.envs.tiny.TinyConfig` fields.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, split: str = "train", render_mode: str | None = None, **overrides: Any) -> None:
+        if split not in ("train", "eval"):
+            raise ValueError(f"unknown split {split!r}; use 'train' or 'eval'")
+        self._split, self._overrides = split, overrides
+        self._venv = make_vec(1, seed=0, split=split, **overrides)  # validates the overrides
+        self.observation_space = self._venv.observation_space
+        self.action_space = self._venv.action_space
+        self.render_mode = render_mode
+        self._started = False
+
+    @property
+    def config(self) -> Any:
+        """The task's :class:`rtw.envs.tiny.TinyConfig`."""
+        return self._venv.config
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is not None or not self._started:
+            s = seed if seed is not None else int(self.np_random.integers(2**31))
+            self._venv = make_vec(1, seed=s, split=self._split, **self._overrides)
+        self._started = True
+        return self._venv.reset()[0].copy(), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        obs, reward, done, infos = self._venv.step(np.asarray(action, dtype=np.float64).reshape(1, 1))
+        info = {k: (float(v) if isinstance(v, np.floating) else v) for k, v in infos[0].items()}
+        terminated = truncated = False
+        if done[0]:
+            truncated = bool(info.pop("TimeLimit.truncated"))
+            terminated = not truncated
+            return info.pop("terminal_observation"), float(reward[0]), terminated, truncated, info
+        return obs[0].copy(), float(reward[0]), terminated, truncated, info

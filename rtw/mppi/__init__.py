@@ -9,7 +9,7 @@ shifting it one step after each command; an optional Savitzky-Golay or moving-av
 it. Noise comes from a seeded ``numpy.random.Generator``: same seed, same plans.
 
 The paper's planning baseline (Table II, "MPPI", 2.0 s horizon) for each task is a :class:`Controller`
-(:mod:`rtw.controllers`) that runs one :class:`MPPI` per environment on the env's privileged
+(:mod:`rtw.evaluation.controllers`) that runs one :class:`MPPI` per environment on the env's privileged
 *planner view* (map or terrain, pose, goal, limits):
 
 - :class:`NavMPPIController`: unicycle at the env's limits; cost from the distance to the goal (or the
@@ -22,7 +22,7 @@ The paper's planning baseline (Table II, "MPPI", 2.0 s horizon) for each task is
   risk (terrain tilt plus the lateral acceleration of the turn).
 
 The package is NumPy (and SciPy) only: it never imports CasADi (the off-road dynamics are the vehicle
-model's NumPy twin, :mod:`rtw.vehicle_numpy`). ``sampler`` holds :class:`MPPI` and the per-env
+model's NumPy twin, :mod:`rtw.envs.offroad.vehicle_numpy`). ``sampler`` holds :class:`MPPI` and the per-env
 controller, ``nav`` and ``offroad`` each task's cost and controller.
 """
 

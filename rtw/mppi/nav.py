@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from rtw.gridpaths import grid_graph
+from rtw.envs.navigation.gridpaths import grid_graph
 from rtw.mppi.sampler import MPPI, MPPIConfig, MPPIController
 
 

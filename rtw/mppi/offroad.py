@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from rtw.envs.offroad.vehicle_numpy import HeightTable, roll_pitch_numpy, roll_pitch_table, rollout_table, step_numpy
 from rtw.mppi.sampler import MPPI, MPPIConfig, MPPIController
-from rtw.vehicle_numpy import HeightTable, roll_pitch_numpy, roll_pitch_table, rollout_table, step_numpy
 
 
 @dataclass
@@ -180,13 +180,14 @@ class OffroadMPPIController(MPPIController):
     :param weights: cost weights.
     :param seed: base seed, as for :class:`NavMPPIController`.
     :param step_fn: dynamics ``step_numpy(state, control, terrain, params, dt)``; default: the vehicle
-        model's NumPy twin (:func:`rtw.vehicle_numpy.step_numpy`).
+        model's NumPy twin (:func:`rtw.envs.offroad.vehicle_numpy.step_numpy`).
     :param roll_pitch_fn: ``roll_pitch_numpy(states, terrain, params) -> (roll, pitch)``; default: the
-        vehicle model's footprint roll and pitch (:func:`rtw.vehicle_numpy.roll_pitch_numpy`).
+        vehicle model's footprint roll and pitch (:func:`rtw.envs.offroad.vehicle_numpy.roll_pitch_numpy`).
 
     With neither function given (the default) the planner uses the twin's fast path,
-    :func:`rtw.vehicle_numpy.rollout_table` and :func:`~rtw.vehicle_numpy.roll_pitch_table` on a
-    :class:`~rtw.vehicle_numpy.HeightTable` of the terrain in ``config.dtype``: the same model as
+    :func:`rtw.envs.offroad.vehicle_numpy.rollout_table` and
+    :func:`~rtw.envs.offroad.vehicle_numpy.roll_pitch_table` on a
+    :class:`~rtw.envs.offroad.vehicle_numpy.HeightTable` of the terrain in ``config.dtype``: the same model as
     stepping ``step_numpy`` and calling ``roll_pitch_numpy``.
     """
 

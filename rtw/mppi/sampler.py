@@ -7,7 +7,7 @@ softmin-weighted mean of the perturbations (temperature ``lambda``). The plan is
 shifting it one step after each command; an optional Savitzky-Golay or moving-average filter smooths
 it. Noise comes from a seeded ``numpy.random.Generator``: same seed, same plans.
 
-:class:`MPPIController` runs one :class:`MPPI` per environment as a :class:`rtw.controllers.Controller`;
+:class:`MPPIController` runs one :class:`MPPI` per environment as a :class:`rtw.evaluation.controllers.Controller`;
 each task's module (:mod:`rtw.mppi.nav`, :mod:`rtw.mppi.offroad`) says how to build it from a planner view.
 """
 

@@ -24,7 +24,7 @@ The package: ``paper`` (the paper's numbers, labels, colours), ``resultset`` (:c
 :func:`load`), ``format`` (Markdown/LaTeX/CSV writers), ``tables``, ``plots``, ``claims`` and ``build``
 (:func:`make_all`, the README and REPRODUCTION blocks); beside them the tables of the open questions
 (``offroad``, ``landscape``, ``misspecified``) and ``teacher_signal`` (the teacher's power analysis). The
-interval statistics are :mod:`rtw.results`'. Everything a notebook uses is importable from here.
+interval statistics are :mod:`rtw.analysis.results`'. Everything a notebook uses is importable from here.
 """
 
 from __future__ import annotations

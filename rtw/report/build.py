@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from rtw import results
+from rtw.analysis import results
 from rtw.report import landscape, misspecified, tables
 from rtw.report.claims import VERDICTS, claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
@@ -385,7 +385,7 @@ Small files only (no checkpoints): one folder per run,
 
     data/<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
 
-- `config.json`: the resolved run config (`rtw.training.RunConfig`); `provenance.json`: rtw's version, its git
+- `config.json`: the resolved run config (`rtw.train.loop.RunConfig`); `provenance.json`: rtw's version, its git
   commit when rtw ran from a checkout of itself (and whether the tree had uncommitted changes), package versions,
   machine, command line, start time.
 - `progress.csv`: one row per student iteration (timesteps, wall time, weights `w_<term>`, raw auxiliary means

@@ -11,6 +11,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
+from rtw.analysis.results import diff_ci, mean_ci, ratio_ci, wilson_ci
 from rtw.report.format import fmt
 from rtw.report.paper import (
     METHOD_LABELS,
@@ -23,7 +24,6 @@ from rtw.report.paper import (
     task_metrics,
 )
 from rtw.report.resultset import ResultSet
-from rtw.results import diff_ci, mean_ci, ratio_ci, wilson_ci
 
 VERDICTS = ("confirmed", "not confirmed", "not testable with this data")
 

@@ -19,9 +19,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
-from rtw import results
+from rtw.analysis import results
+from rtw.analysis.results import mean_ci
 from rtw.report.format import fmt, pct_ci
-from rtw.results import mean_ci
 
 LANDSCAPE_DIR = Path(__file__).resolve().parent.parent / "profiles" / "landscape"
 TERMS = ("collision", "progress", "safety")

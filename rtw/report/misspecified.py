@@ -13,9 +13,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
-from rtw import results
+from rtw.analysis import results
+from rtw.analysis.results import diff_ci, mean_ci
 from rtw.report.format import pct_ci
-from rtw.results import diff_ci, mean_ci
 
 PROFILE = "nav_misspecified"
 WRONG_TERM = "safety"

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from rtw.calibration import offroad_calibration
+from rtw.analysis.calibration import offroad_calibration
+from rtw.analysis.results import run_folders
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
 from rtw.report.resultset import bootstrap_footer, load
-from rtw.results import run_folders
 
 V1_PROFILE = "offroad_v1"
 
@@ -84,7 +84,7 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
         )
         note = (
             "Calibration of the off-road task (issue 13) against baselines that do not learn and against ER, "
-            "never against RTW; computed by `rtw.calibration.offroad_calibration` from "
+            "never against RTW; computed by `rtw.analysis.calibration.offroad_calibration` from "
             f"`data/{profile}/offroad/{{heuristic,mppi,er}}/`. "
             f"Heuristic success by speed: {cal.get('heuristic_success_by_speed') or 'no data'}.\n\n"
         )

@@ -12,9 +12,9 @@ from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas), safe t
 from matplotlib.legend import Legend
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
+from rtw.analysis.results import bootstrap_band, ignore_nan_warnings
 from rtw.report.paper import METHOD_COLORS, METHOD_LABELS, PAPER_TASKS, TASK_LABELS, THRESHOLDS
 from rtw.report.resultset import ResultSet
-from rtw.results import bootstrap_band, ignore_nan_warnings
 
 
 def seed_curves(prog: pd.DataFrame, column: str) -> tuple[np.ndarray, np.ndarray]:
@@ -133,7 +133,7 @@ ZOOM_FROM = 0.5
 
 def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Figure:
     """Fig. 3: held-out success rate vs environment steps per task; mean over seeds with a 95 % bootstrap band
-    (:func:`rtw.results.bootstrap_band`), MPPI and the heuristic as horizontal levels, the success threshold
+    (:func:`rtw.analysis.results.bootstrap_band`), MPPI and the heuristic as horizontal levels, the success threshold
     dotted; one legend below the panels.
 
     The steps to the threshold are not drawn (on off-road every method reaches 20 % within the first few
@@ -241,7 +241,7 @@ WEIGHT_SMOOTHING = 30
 
 def plot_weight_evolution(rs: ResultSet) -> Figure:
     """Fig. 4: RTW's auxiliary weights vs environment steps per task (panels in Fig. 3's order), mean over
-    seeds with a 95 % bootstrap CI (:func:`rtw.results.bootstrap_band`, as Fig. 3), both smoothed with a
+    seeds with a 95 % bootstrap CI (:func:`rtw.analysis.results.bootstrap_band`, as Fig. 3), both smoothed with a
     centred running mean; a dashed line at the expert's weight w = 1."""
     tasks = _plot_tasks(rs)
     fig = Figure(figsize=(4.8 * len(tasks), 4.6))

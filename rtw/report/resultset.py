@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from rtw import results
+from rtw.analysis import results
 from rtw.report.paper import METHOD_ORDER, PAPER_TASKS
-from rtw.runfiles import read_json
+from rtw.runs.files import read_json
 
 PREFERRED_PROFILES = ("quick", "smoke")
 """Result sets in the order :func:`select_profile` prefers them (then any other profile, by name)."""
@@ -23,8 +23,8 @@ class ResultSet:
 
     :param root: the data folder (e.g. ``data``).
     :param profile: the profile folder shown (``quick``, ``smoke``, ...).
-    :param final: one row per finished run (:func:`rtw.results.final_table`), proxy tasks excluded.
-    :param progress: one row per run x iteration (:func:`rtw.results.progress_table`).
+    :param final: one row per finished run (:func:`rtw.analysis.results.final_table`), proxy tasks excluded.
+    :param progress: one row per run x iteration (:func:`rtw.analysis.results.progress_table`).
     :param proxy: the ``offroad_proxy`` runs (may be empty).
     :param provenance: one row per run with ``git_commit``, ``git_dirty`` and ``started``.
     """
@@ -160,7 +160,7 @@ def profiles_in(data_dir: str | Path) -> list[str]:
     root = Path(data_dir)
     if not root.is_dir():
         return []
-    found = [  # "_inflight": runs parked between machines (rtw.parking), not results
+    found = [  # "_inflight": runs parked between machines (rtw.sweep.parking), not results
         p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_") and any(p.glob("*/*/seed*/*.json"))
     ]
     return [p for p in PREFERRED_PROFILES if p in found] + sorted(set(found) - set(PREFERRED_PROFILES))

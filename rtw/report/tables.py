@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from rtw import envs, results
-from rtw.episodes import summarize
+from rtw import envs
+from rtw.analysis import results
+from rtw.analysis.results import diff_ci, mean_ci
+from rtw.evaluation.protocol import summarize
 from rtw.report.format import fmt, fmt_pm, pct_ci
 from rtw.report.paper import (
     METHOD_LABELS,
@@ -35,11 +37,10 @@ from rtw.report.paper import (
     task_metrics,
 )
 from rtw.report.resultset import ResultSet
-from rtw.results import diff_ci, mean_ci
 
 
 def config_values(cfg: Any) -> dict[str, Any]:
-    """The Table I fields of a :class:`rtw.training.RunConfig`."""
+    """The Table I fields of a :class:`rtw.train.loop.RunConfig`."""
     k = envs.reward_spec(cfg.task).n_aux
     s, t = cfg.student, cfg.teacher
     return {
@@ -59,7 +60,7 @@ def config_values(cfg: Any) -> dict[str, Any]:
 
 
 def _profile_values(profile: str | Path, task: str) -> tuple[dict[str, Any] | None, str]:
-    from rtw import experiments  # the training stack (torch): loaded only when a table reads a profile
+    from rtw.sweep import jobs as experiments  # the training stack (torch): loaded only when a table reads a profile
 
     try:
         cfg = experiments.load_profile(profile).run_config(task, "rtw", 0)
@@ -129,7 +130,7 @@ def table2(rs: ResultSet) -> pd.DataFrame:
     """Table II, tidy: one row per task x method x metric with seed statistics in display units.
 
     Columns: ``profile, task, method, metric, scale, n_seeds, mean, std, iqm, ci_low, ci_high`` (the
-    IQM's 95 % bootstrap CI, :func:`rtw.results.aggregate`), ``mean_ci_low, mean_ci_high`` (CI of the
+    IQM's 95 % bootstrap CI, :func:`rtw.analysis.results.aggregate`), ``mean_ci_low, mean_ci_high`` (CI of the
     mean) and ``paper_mean, paper_std``. ``mean``/``std`` etc. are the raw statistic times ``scale``.
     """
     rows = []
@@ -269,7 +270,7 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
     ``n_seeds``, ``seeds``, ``success_mean``, ``ci_low``, ``ci_high`` (fractions) and
     ``diff_vs_rtw`` with its 95 % bootstrap CI (this variant minus the base RTW on the same seeds).
     """
-    from rtw import experiments  # the training stack (torch): loaded only when a table reads a profile
+    from rtw.sweep import jobs as experiments  # the training stack (torch): loaded only when a table reads a profile
 
     root = Path(data_dir)
     base_final = results.final_table(root, base) if (root / base).exists() else pd.DataFrame()
@@ -373,7 +374,7 @@ def threshold_hits(rs: ResultSet) -> pd.DataFrame:
 
 
 def threshold_table(rs: ResultSet, hits: pd.DataFrame) -> pd.DataFrame:
-    """:func:`rtw.results.threshold_summary` of ``hits`` with the profile."""
+    """:func:`rtw.analysis.results.threshold_summary` of ``hits`` with the profile."""
     if hits.empty:
         cols = ["task", "method", "threshold", "n_reached", "n_seeds", "steps_mean", "steps_ci_low", "steps_ci_high"]
         return pd.DataFrame(columns=["profile", *cols])

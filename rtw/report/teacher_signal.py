@@ -2,7 +2,7 @@
 
 Per task of the result set shown: the transitions the teacher gets, the effect one of its decisions has on
 the student's success (a 95 % bound), its reward's noise, and the transitions it would need to detect that
-effect (:mod:`rtw.teacher_signal` computes them from the RTW runs' ``progress.csv``).
+effect (:mod:`rtw.analysis.teacher_signal` computes them from the RTW runs' ``progress.csv``).
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
-from rtw import results
+from rtw.analysis import results
+from rtw.analysis.teacher_signal import ALPHA, LAGS, POOLED, POWER, teacher_signal, transitions_needed
 from rtw.report.format import fmt, write_table
 from rtw.report.paper import TASK_LABELS
 from rtw.report.plots import save_figure
 from rtw.report.resultset import bootstrap_footer, folders_label
-from rtw.teacher_signal import ALPHA, LAGS, POOLED, POWER, teacher_signal, transitions_needed
 
 STEM = "teacher_signal"
 TASK_COLORS = {"nav": "tab:blue", "offroad": "tab:orange"}
@@ -27,7 +27,7 @@ TASK_COLORS = {"nav": "tab:blue", "offroad": "tab:orange"}
 def paper_transitions(task: str, profile: str = "paper") -> float:
     """Rewarded teacher transitions per run at ``profile``'s budget (the paper states no total steps: the
     ``paper`` profile's are ours), NaN if the profile lacks the task."""
-    from rtw.profile import load_profile
+    from rtw.sweep.profiles import load_profile
 
     try:
         cfg = load_profile(profile).run_config(task, "rtw", 0)
@@ -44,7 +44,7 @@ def detectable_effect(n: float, sigma: float, alpha: float = ALPHA, power: float
 
 
 def signal_summary(data_dir: str | Path, profile: str) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """:func:`rtw.teacher_signal.teacher_signal` of ``profile``, with ``paper_transitions`` (per run at the
+    """:func:`rtw.analysis.teacher_signal.teacher_signal` of ``profile``, with ``paper_transitions`` (per run at the
     paper profile's budget) and ``detectable`` (the smallest effect a run's transitions detect)."""
     summary, detail = teacher_signal(data_dir, profile)
     if len(summary):
@@ -124,7 +124,7 @@ def lag_display(detail: pd.DataFrame) -> pd.DataFrame:
 
 NOTE = (
     "Can Table I's teacher see what its decisions do? Per task, from the RTW runs' `progress.csv` "
-    "(`rtw.teacher_signal`): the exploration noise `e_t = w_t − μ_t` (the weights used minus the teacher's "
+    "(`rtw.analysis.teacher_signal`): the exploration noise `e_t = w_t − μ_t` (the weights used minus the teacher's "
     "policy mean for that decision) regressed on the change in success `s_t+k − s_t` from the iteration that "
     "used `w_t` to `k` = 1..10 iterations later, centred per run and weight, pooled over seeds and over the "
     "weight positions (one common slope). The effect of one typical perturbation is the slope times the "

@@ -8,9 +8,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from rtw.config import check_fields
-from rtw.envs.maps import MapConfig
-from rtw.rewards import RewardSpec
+from rtw.checks import check_fields
+from rtw.envs.navigation.maps import MapConfig
+from rtw.method.rewards import RewardSpec
 
 REWARD_SPEC = RewardSpec("goal", ("collision", "progress", "safety"))
 METRICS: tuple[str, ...] = (

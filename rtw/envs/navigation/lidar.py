@@ -1,7 +1,7 @@
 """The navigation robot's 2-D lidar: exact ray casting through the square cells of a map.
 
 Each ray jumps across the largest fully free square of cells that starts at its current cell and
-extends in its direction (per-map tables, :meth:`rtw.envs.maps.NavMap.forward_squares`), landing
+extends in its direction (per-map tables, :meth:`rtw.envs.navigation.maps.NavMap.forward_squares`), landing
 exactly on the square's far boundary, until it enters an occupied cell; near obstacles this is an exact
 cell-by-cell (Amanatides-Woo style) traversal, in open space it skips many cells at once. The hit
 distance is the ray's entry into the occupied square, exact up to float round-off.
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rtw.envs import maps
+from rtw.envs.navigation import maps
 
 _MAX_RAY_STEPS = 10_000  # guard of the lidar loop (a ray needs at most ~2 steps per cell crossed)
 _RAY_BLOCK = 16_384  # rays per block in the lidar's first iterations (cache-sized)
@@ -34,7 +34,7 @@ def cast_rays(
     """Exact ranges [m] of rays through square cells, clipped at ``range_max``.
 
     Each iteration moves every live ray to the far boundary of the largest free square of cells that
-    starts at its current cell and extends in its direction (:meth:`rtw.envs.maps.NavMap.forward_squares`),
+    starts at its current cell and extends in its direction (:meth:`rtw.envs.navigation.maps.NavMap.forward_squares`),
     plus a nudge of 1e-6 cell (0.15 um at 0.15 m cells). A ray therefore stops exactly where it enters
     an occupied cell: near obstacles this is a cell-by-cell (Amanatides-Woo) traversal, in open space it
     crosses many cells per step. Float64 in cell units; only a ray passing within the nudge of an

@@ -15,7 +15,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
 
-from rtw.envs import maps
+from rtw.envs.navigation import maps
 from rtw.envs.navigation.config import EVAL_INSTANCES, REWARD_SPEC, NavConfig
 from rtw.envs.navigation.footprint import footprint_hits
 from rtw.envs.navigation.lidar import cast_rays
@@ -35,8 +35,8 @@ class NavigationVecEnv(VecEnv):
         cycling. ``None``: each reset draws an index uniformly from the split's pool (``train_maps``
         for train, :data:`EVAL_INSTANCES` for eval).
     :param config: the task config; ``overrides`` are applied on top of it.
-    :param user_maps: optional list of :class:`rtw.envs.maps.NavMap` (e.g. from
-        :func:`rtw.envs.maps.load_grid`); when given, ``instances`` index into this list.
+    :param user_maps: optional list of :class:`rtw.envs.navigation.maps.NavMap` (e.g. from
+        :func:`rtw.envs.navigation.maps.load_grid`); when given, ``instances`` index into this list.
     """
 
     render_mode = "rgb_array"
@@ -468,45 +468,9 @@ class NavigationVecEnv(VecEnv):
 
     def render_rgb(self, i: int, px_per_cell: int = 12) -> np.ndarray:
         """(H, W, 3) uint8 image of env ``i``: map, path so far, lidar rays, robot footprint, goal."""
-        cfg = self.cfg
-        m = self._maps[i]
-        s = px_per_cell / m.cell_size  # pixels per metre
-        occ = np.kron(m.occupancy, np.ones((px_per_cell, px_per_cell), dtype=bool))
-        img = np.where(occ[..., None], np.uint8(40), np.uint8(235)).repeat(3, axis=2).astype(np.uint8)
-        h, w = occ.shape
+        from rtw.envs.navigation.render import top_down
 
-        def to_px(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            cx = ((np.asarray(x) - self.corner[0]) * s).astype(int)
-            cy = ((np.asarray(y) - self.corner[1]) * s).astype(int)
-            ok = (cx >= 0) & (cx < w) & (cy >= 0) & (cy < h)
-            return cy[ok], cx[ok]
-
-        # goal disc
-        gy, gx = np.mgrid[0:h, 0:w]
-        wx = self.corner[0] + (gx + 0.5) / s
-        wy = self.corner[1] + (gy + 0.5) / s
-        img[np.hypot(wx - self.goal[i, 0], wy - self.goal[i, 1]) <= cfg.goal_radius_m] = (120, 200, 120)
-        # lidar rays
-        x, y, yaw = self.pose[i]
-        t = np.linspace(0, 1, 60)
-        ang = yaw + self.beam_angles
-        rx = x + np.cos(ang)[:, None] * self.ranges[i][:, None] * t
-        ry = y + np.sin(ang)[:, None] * self.ranges[i][:, None] * t
-        img[to_px(rx.ravel(), ry.ravel())] = (250, 160, 60)
-        # path so far
-        n = int(min(self.steps[i], cfg.max_steps)) + 1
-        p = self.path[i, :n]
-        if n > 1:
-            seg = np.linspace(0, 1, 10)
-            px_ = (p[:-1, None, 0] + (p[1:, None, 0] - p[:-1, None, 0]) * seg).ravel()
-            py_ = (p[:-1, None, 1] + (p[1:, None, 1] - p[:-1, None, 1]) * seg).ravel()
-            img[to_px(px_, py_)] = (60, 90, 220)
-        # footprint
-        c, sn = math.cos(yaw), math.sin(yaw)
-        lx = (wx - x) * c + (wy - y) * sn
-        ly = -(wx - x) * sn + (wy - y) * c
-        img[(np.abs(lx) <= cfg.length_m / 2) & (np.abs(ly) <= cfg.width_m / 2)] = (200, 40, 40)
-        return img[::-1].copy()  # y up
+        return top_down(self, i, px_per_cell)
 
 
 def make_vec(

@@ -1,0 +1,270 @@
+"""Run folders -> tidy pandas tables, and the statistics the paper's claims need.
+
+Layout read here (both ``runs/`` and the committed ``data/``)::
+
+    <root>/<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
+
+Statistics: mean ± std over seeds (the paper's format); the interquartile mean (IQM, the mean of
+the middle 50 % of seeds) with a percentile-bootstrap 95 % confidence interval from
+``scipy.stats.bootstrap`` (``rliable`` would be the field's choice, but its ``arch`` dependency does
+not import with pandas 3; see ``docs/decisions.md``); steps-to-threshold per run with a bootstrap CI
+of the mean over the seeds that reached it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats as sps
+
+from rtw.runs.files import read_json
+
+RUN_FILES = ("config.json", "progress.csv", "eval.json", "provenance.json")
+
+
+def run_folders(root: str | Path, profile: str | None = None) -> list[Path]:
+    """Every run folder (holding ``eval.json`` or ``progress.csv``) under ``root[/profile]``, except the
+    unfinished runs parked in ``_inflight/`` (:data:`rtw.sweep.parking.INFLIGHT`): they are not results."""
+    base = Path(root) / profile if profile else Path(root)
+    if not base.exists():
+        raise FileNotFoundError(f"no results folder {base}")
+    found = {p.parent for name in ("eval.json", "progress.csv") for p in base.glob(f"**/seed*/{name}")}
+    return sorted(f for f in found if "_inflight" not in f.relative_to(base).parts)
+
+
+def _key(folder: Path) -> dict[str, object]:
+    seed, method, task, profile = folder.parts[-1], folder.parts[-2], folder.parts[-3], folder.parts[-4]
+    return {"profile": profile, "task": task, "method": method, "seed": int(seed.removeprefix("seed"))}
+
+
+def progress_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
+    """One row per run x iteration: the run's key columns plus every ``progress.csv`` column."""
+    frames = []
+    for folder in run_folders(root, profile):
+        path = folder / "progress.csv"
+        if path.exists() and path.stat().st_size > 0:
+            df = pd.read_csv(path)
+            for k, v in _key(folder).items():
+                df.insert(0, k, v)
+            frames.append(df)
+    if not frames:
+        return pd.DataFrame(columns=["profile", "task", "method", "seed", "iteration", "timesteps"])
+    return pd.concat(frames, ignore_index=True)
+
+
+def final_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
+    """One row per finished run: key columns and the summary metrics of its ``eval.json``."""
+    rows = []
+    for folder in run_folders(root, profile):
+        path = folder / "eval.json"
+        if path.exists():
+            ev = read_json(path)
+            rows.append({**_key(folder), "timesteps": ev.get("timesteps", 0), **ev["summary"]})
+    return pd.DataFrame(rows)
+
+
+def episode_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
+    """One row per evaluation episode of every finished run."""
+    rows = []
+    for folder in run_folders(root, profile):
+        path = folder / "eval.json"
+        if path.exists():
+            key = _key(folder)
+            rows.extend({**key, **ep} for ep in read_json(path)["episodes"])
+    return pd.DataFrame(rows)
+
+
+def iqm(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Interquartile mean: the mean of the middle 50 % (``scipy.stats.trim_mean(x, 0.25)``)."""
+    return sps.trim_mean(x, 0.25, axis=axis)
+
+
+def bootstrap_ci(
+    x: Sequence[float],
+    statistic: Callable[[np.ndarray], float] = np.mean,
+    confidence: float = 0.95,
+    n_resamples: int = 2000,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Percentile-bootstrap confidence interval of ``statistic`` over the finite values of ``x``.
+
+    With fewer than two values the interval is ``(nan, nan)``; with identical values it is that value.
+    """
+    vals = np.asarray(x, dtype=float)
+    vals = vals[np.isfinite(vals)]
+    if vals.size < 2:
+        return float("nan"), float("nan")
+    if np.all(vals == vals[0]):
+        return float(vals[0]), float(vals[0])
+    res = sps.bootstrap(
+        (vals,),
+        lambda a, axis=-1: statistic(a, axis=axis),
+        n_resamples=n_resamples,
+        confidence_level=confidence,
+        method="percentile",
+        rng=np.random.default_rng(seed),
+    )
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+CI_RESAMPLES = 2000
+
+
+def mean_ci(x: Sequence[float]) -> tuple[float, float]:
+    """95 % percentile-bootstrap CI of the mean of the finite values of ``x`` (NaN if < 2 values)."""
+    return bootstrap_ci(x, np.mean, n_resamples=CI_RESAMPLES)
+
+
+def wilson_ci(successes: float, n: float, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a success fraction (for single-seed runs: the episodes' spread)."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    p = successes / n
+    d = 1 + z**2 / n
+    c = (p + z**2 / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def ratio_ci(
+    num: Sequence[float], den: Sequence[float], n_resamples: int = CI_RESAMPLES, seed: int = 0
+) -> tuple[float, float, float]:
+    """``mean(num) / mean(den)`` and its 95 % bootstrap CI, resampling both groups independently."""
+    a, b = np.asarray(num, float), np.asarray(den, float)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size == 0 or b.size == 0 or b.mean() == 0:
+        return float("nan"), float("nan"), float("nan")
+    point = float(a.mean() / b.mean())
+    if a.size < 2 and b.size < 2:
+        return point, float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    ra = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(axis=1)
+    rb = b[rng.integers(0, b.size, (n_resamples, b.size))].mean(axis=1)
+    r = ra / np.where(rb == 0, np.nan, rb)
+    low, high = np.nanpercentile(r, [2.5, 97.5])
+    return point, float(low), float(high)
+
+
+def diff_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES) -> tuple[float, float, float]:
+    """``mean(a) - mean(b)`` and its 95 % bootstrap CI (independent resampling)."""
+    point = float(a.mean() - b.mean())
+    if a.size < 2 and b.size < 2:
+        return point, float("nan"), float("nan")
+    rng = np.random.default_rng(0)
+    d = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(1) - b[
+        rng.integers(0, b.size, (n_resamples, b.size))
+    ].mean(1)
+    lo, hi = np.percentile(d, [2.5, 97.5])
+    return point, float(lo), float(hi)
+
+
+def bootstrap_band(values: np.ndarray, n_resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Pointwise 95 % percentile-bootstrap band of the mean over seeds (rows); NaN with < 2 seeds."""
+    n = values.shape[0]
+    if n < 2:
+        nan = np.full(values.shape[1], np.nan)
+        return nan, nan
+    idx = np.random.default_rng(seed).integers(0, n, (n_resamples, n))
+    with np.errstate(all="ignore"), ignore_nan_warnings():
+        means = np.nanmean(values[idx], axis=1)  # (n_resamples, n_points)
+        lo, hi = np.nanpercentile(means, [2.5, 97.5], axis=0)
+    return lo, hi
+
+
+@contextlib.contextmanager
+def ignore_nan_warnings() -> Iterator[None]:
+    """Silence NumPy's RuntimeWarnings ("Mean of empty slice") for statistics over columns that may be all NaN."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def aggregate(final: pd.DataFrame, metrics: Sequence[str], by: Sequence[str] = ("task", "method")) -> pd.DataFrame:
+    """Per group: number of seeds, and for each metric mean, std (ddof=1), IQM and its 95 % CI."""
+    rows = []
+    for key, group in final.groupby(list(by), sort=True):
+        row = dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True))
+        row["n_seeds"] = int(group["seed"].nunique())
+        for m in metrics:
+            if m not in group:
+                continue
+            v = group[m].to_numpy(dtype=float)
+            v = v[np.isfinite(v)]
+            row[f"{m}_mean"] = float(v.mean()) if v.size else float("nan")
+            row[f"{m}_std"] = float(v.std(ddof=1)) if v.size > 1 else float("nan")
+            row[f"{m}_iqm"] = float(iqm(v)) if v.size else float("nan")
+            row[f"{m}_ci_low"], row[f"{m}_ci_high"] = bootstrap_ci(v, iqm)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def steps_to_threshold(
+    progress: pd.DataFrame, threshold: float, column: str = "eval_success_rate", smooth: int = 1
+) -> pd.DataFrame:
+    """Per run, the first ``timesteps`` at which ``column`` (rolling mean over ``smooth`` points)
+    reaches ``threshold``; NaN if it never does."""
+    rows = []
+    for key, run in progress.groupby(["task", "method", "seed"], sort=True):
+        curve = run.dropna(subset=[column]).sort_values("timesteps")
+        vals = curve[column].rolling(smooth, min_periods=1).mean().to_numpy()
+        hit = np.flatnonzero(vals >= threshold)
+        steps = float(curve["timesteps"].to_numpy()[hit[0]]) if hit.size else float("nan")
+        rows.append({"task": key[0], "method": key[1], "seed": key[2], "threshold": threshold, "steps": steps})
+    return pd.DataFrame(rows)
+
+
+def threshold_summary(hits: pd.DataFrame) -> pd.DataFrame:
+    """Per task x method: how many seeds reached the threshold and the mean steps with a 95 % CI."""
+    rows = []
+    for (task, method), g in hits.groupby(["task", "method"], sort=True):
+        s = g["steps"].to_numpy(dtype=float)
+        ok = s[np.isfinite(s)]
+        low, high = bootstrap_ci(ok)
+        rows.append(
+            {
+                "task": task,
+                "method": method,
+                "threshold": float(g["threshold"].iloc[0]),
+                "n_reached": int(ok.size),
+                "n_seeds": int(s.size),
+                "steps_mean": float(ok.mean()) if ok.size else float("nan"),
+                "steps_ci_low": low,
+                "steps_ci_high": high,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+NAV_BANDS = {"clearance_m": (0.0, 0.35, 0.40, 0.50, np.inf), "tortuosity": (0.0, 1.05, 1.15, np.inf)}
+"""Difficulty bands of the navigation maps: narrowest passage (m) and path tortuosity (-)."""
+
+
+def success_by_band(episodes: pd.DataFrame, bands: dict[str, Sequence[float]] | None = None) -> pd.DataFrame:
+    """Success rate per method and difficulty band, pooled over seeds (one row per method x band).
+
+    :param episodes: rows of :func:`episode_table` for one task (needs ``method``, ``success`` and the
+        band columns, e.g. the nav maps' ``clearance_m`` and ``tortuosity``).
+    """
+    rows = []
+    for column, edges in (bands or NAV_BANDS).items():
+        if column not in episodes:
+            continue
+        cut = pd.cut(episodes[column], list(edges), right=False)
+        for (method, band), g in episodes.groupby(["method", cut], observed=True, sort=True):
+            rows.append(
+                {
+                    "method": method,
+                    "difficulty": column,
+                    "band": f"[{band.left:g}, {band.right:g})",
+                    "n_episodes": len(g),
+                    "n_maps": int(g["instance"].nunique()) if "instance" in g else len(g),
+                    "success_rate": float(g["success"].mean()),
+                }
+            )
+    return pd.DataFrame(rows)

@@ -1,0 +1,157 @@
+"""One job of a sweep: run it to completion (train, resume, or evaluate a baseline), its state in a run
+folder, the config it was trained with against the profile's, and its one-line summary."""
+
+from __future__ import annotations
+
+import signal
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+from rtw.evaluation.baselines import evaluate_baseline, evaluate_proxy
+from rtw.runs import interrupt
+from rtw.runs.config import METHODS
+from rtw.runs.files import defined, read_json
+from rtw.sweep.locks import lock_is_held, take_lock
+from rtw.sweep.profiles import CONTROLLER_METHODS, PROXY_TASK, Job, Profile, load_profile, validate_job
+from rtw.train.loop import train
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
+
+
+def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
+    """How the config saved in a training job's run folder differs from the profile's (``"a.b 1 -> 2,
+    ..."``), or ``None`` when it does not (or there is no saved config, or the job trains nothing)."""
+    path = job.folder(Path(out), profile.name) / "config.json"
+    if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
+        return None
+    saved = _flat(read_json(path))
+    new = _flat(profile.saved_config(job.task, job.method, job.seed))
+    differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
+    return ", ".join(f"{k} {saved.get(k)!r} -> {new.get(k)!r}" for k in differing) or None
+
+
+def _refuse_changed(folder: Path, change: str) -> ValueError:
+    return ValueError(
+        f"run folder {folder} was trained with another config ({change}). To train it further after raising "
+        "total_timesteps, pass --extend (rtw train ... --extend); to train the new config from scratch, use "
+        "another --out folder or delete that one"
+    )
+
+
+def job_state(job: Job, out: Path, profile: str) -> str:
+    """``done`` (eval.json), ``running`` (a live process holds the lock), ``partial`` or ``missing``."""
+    folder = job.folder(out, profile)
+    if (folder / "eval.json").exists():
+        return "done"
+    if lock_is_held(folder / "lock"):
+        return "running"
+    if (folder / "checkpoint.pt").exists() or (folder / "progress.csv").exists():
+        return "partial"
+    return "missing"
+
+
+def run_job(
+    profile_name: str, job: Job, out: str | Path, progress_bar: bool = False, extend: bool = False
+) -> dict[str, Any]:
+    """Run one job to completion (resuming a partial one); return its one-line summary.
+
+    :param extend: train a finished run further when the profile's ``total_timesteps`` grew
+        (:func:`rtw.train.loop.extend_run`).
+    """
+    profile = load_profile(profile_name)
+    validate_job(job)  # bad names, bad configs, a proxy without its student: refused before any folder is made
+    if job.task != PROXY_TASK:
+        profile.run_config(job.task, job.method if job.method in METHODS else "er", job.seed)
+    profile.check_env(job.task)
+    folder = job.folder(Path(out), profile.name)
+    if job.task == PROXY_TASK and not (folder / "eval.json").exists():
+        _proxy_student(profile, job, Path(out))
+    if extend and (job.method in CONTROLLER_METHODS or job.task == PROXY_TASK):
+        raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
+    if (folder / "eval.json").exists() and not extend:  # finished (by another sweep since this one listed it)
+        change = config_change(profile, job, out)
+        if change:
+            raise _refuse_changed(folder, change)
+        return _job_summary(job, read_json(folder / "eval.json"), 0.0)
+    folder.mkdir(parents=True, exist_ok=True)
+    if not take_lock(folder / "lock"):
+        return {
+            "task": job.task,
+            "method": job.method,
+            "seed": job.seed,
+            "skipped": "another live process is running it",
+        }
+    t0 = time.perf_counter()
+    try:
+        if job.task == PROXY_TASK:
+            student = _proxy_student(profile, job, Path(out)) / "checkpoint.pt"
+            result = evaluate_proxy(job.task, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
+        elif job.method in CONTROLLER_METHODS:
+            cfg = profile.run_config(job.task, "er", job.seed)
+            result = evaluate_baseline(job.task, job.method, job.seed, cfg, folder)
+        else:
+            cfg = profile.run_config(job.task, job.method, job.seed)
+            run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
+            result = read_json(run.dir / "eval.json")
+    finally:
+        (folder / "lock").unlink(missing_ok=True)
+    return _job_summary(job, result, time.perf_counter() - t0)
+
+
+def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, Any]:
+    """The one-line summary of a finished job from its ``eval.json`` content (with a Gymnasium task's
+    mean primary return, :mod:`rtw.envs.gym_tasks`)."""
+    s = result["summary"]
+    returns = {"primary_return": defined(s["primary_return"])} if "primary_return" in s else {}
+    return {
+        "task": job.task,
+        "method": job.method,
+        "seed": job.seed,
+        "success_rate": s["success_rate"],
+        "time_s": defined(s.get("time_s")),  # None (JSON null) when no episode succeeded
+        **returns,
+        "wall_s": wall_s,
+    }
+
+
+def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:
+    """The run folder of the off-road student that proxy ``job`` drives; ``ValueError`` if it is not done."""
+    source = Job("offroad", job.method, job.seed)
+    if job_state(source, out, profile.name) != "done":
+        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
+    return source.folder(out, profile.name)
+
+
+def _run_job_safely(profile_name: str, job: Job, out: str) -> dict[str, Any]:
+    """:func:`run_job` in a sweep: an error is reported (the sweep goes on), a stop request too
+    (``interrupted``: its signal and ``checkpoint``, what the run saved); after a stop request the job
+    does not start (``not_started``)."""
+    key = {"task": job.task, "method": job.method, "seed": job.seed}
+    if interrupt.stop_pending():
+        return {**key, "not_started": True}
+    try:
+        with interrupt.job():
+            return run_job(profile_name, job, out)
+    except (interrupt.Interrupted, KeyboardInterrupt) as exc:  # KeyboardInterrupt: a Ctrl-C with no handler
+        signum = exc.signum if isinstance(exc, interrupt.Interrupted) else signal.SIGINT
+        return {**key, "interrupted": int(signum), "checkpoint": getattr(exc, "checkpoint", None)}
+    except Exception:  # report, keep the sweep going
+        return {**key, "error": traceback.format_exc()}
+
+
+def interrupted_line(run: str, checkpoint: dict[str, Any] | None) -> str:
+    """What an interrupted job left: ``nav/rtw/seed0 at iteration 5/64`` (its last checkpoint)."""
+    if checkpoint is None:
+        return f"{run} (an evaluation: it restarts)"
+    if checkpoint.get("evaluating"):
+        return f"{run} (trained; its final evaluation restarts)"
+    if checkpoint.get("iterations") is None:
+        return f"{run} (before its first iteration: no new checkpoint)"
+    return f"{run} at iteration {checkpoint['iterations']}/{checkpoint['n_iterations']}"

@@ -1,0 +1,128 @@
+"""What a sweep runs: the jobs of one or more profiles, checked before any folder is touched, parked runs
+copied back in, committed ones left out on request; and the state of every job (``rtw status``)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rtw.sweep.jobs import _refuse_changed, config_change, job_state
+from rtw.sweep.locks import lock_is_held
+from rtw.sweep.parking import INFLIGHT, parked, unpark
+from rtw.sweep.profiles import PROXY_TASK, Job, Profile, load_profile, profile_names, validate_job
+
+
+def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
+    """``jobs`` without those whose results ``data`` holds, nor the proxies of students committed without
+    their checkpoints (a proxy drives its student's checkpoint in ``out``); says what it left out."""
+    committed = [j for j in jobs if (j.folder(data, profile.name) / "eval.json").exists()]
+    if committed:
+        echo(f"sweep {profile.name}: leaving out {len(committed)} runs committed in {data}/")
+    jobs = [j for j in jobs if j not in committed]
+    orphans = [
+        j
+        for j in jobs
+        if j.task == PROXY_TASK
+        and (src := Job("offroad", j.method, j.seed)) not in jobs
+        and job_state(src, out, profile.name) != "done"
+    ]
+    if orphans:
+        echo(
+            f"sweep {profile.name}: leaving out {len(orphans)} proxy runs whose students are committed without "
+            "their checkpoints (retrain them to run it: drop --skip-committed)"
+        )
+    return [j for j in jobs if j not in orphans]
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """One profile's share of a sweep (:func:`plan_sweep`).
+
+    :param name: the profile as named (a built-in name or a ``.toml`` path): what a worker loads.
+    :param jobs: the jobs selected from it; ``todo``: those of them not done in ``out`` yet.
+    """
+
+    name: str
+    profile: Profile
+    jobs: list[Job]
+    todo: list[Job]
+
+
+def plan_sweep(
+    profile_name: str | Path | Iterable[str | Path],
+    out: str | Path = "runs",
+    only: Iterable[Job] | None = None,
+    echo: Any = print,
+    data: str | Path | None = "data",
+    skip_committed: bool = False,
+) -> list[SweepPlan]:
+    """What :func:`sweep` would run, one :class:`SweepPlan` per profile; the parameters are its own.
+
+    Every profile and job is checked before any folder is touched; then runs parked in
+    ``<data>/_inflight`` are copied into ``out`` (to be resumed), and a job finished in ``out`` under
+    another config is refused.
+    """
+    if skip_committed and data is None:
+        raise ValueError("skip_committed needs the data folder of the committed results")
+    names = profile_names(profile_name)
+    out = Path(out)
+    chosen = None if only is None else list(only)
+    selected: list[tuple[str, Profile, list[Job]]] = []
+    for name in names:
+        profile = load_profile(name)
+        if chosen is None:
+            jobs = profile.jobs()
+        elif len(names) == 1:
+            jobs = chosen
+        else:
+            jobs = [j for j in profile.jobs() if j in chosen]
+        selected.append((name, profile, jobs))
+    for job in chosen if chosen is not None else [j for _, _, jobs in selected for j in jobs]:
+        validate_job(job)
+    for _, profile, jobs in selected:
+        for task in dict.fromkeys(j.task for j in jobs):
+            profile.check_env(task)
+    if chosen is not None and len(names) > 1:  # before leaving out the committed: those are listed too
+        listed = {j for _, _, jobs in selected for j in jobs}
+        if stray := [j for j in chosen if j not in listed]:
+            run = f"{stray[0].task}/{stray[0].method}/seed{stray[0].seed}"
+            raise ValueError(f"run {run} is in none of the profiles {', '.join(p.name for _, p, _ in selected)}")
+    if skip_committed:
+        selected = [(n, p, without_committed(p, jobs, out, Path(data), echo)) for n, p, jobs in selected]
+    plans: list[SweepPlan] = []
+    for name, profile, jobs in selected:
+        if data is not None:
+            picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: lock_is_held(f / "lock"))
+            if picked:
+                echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
+            for folder in stale:
+                echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
+        todo = [j for j in jobs if job_state(j, out, profile.name) != "done"]
+        changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
+        if changed:  # finished under another config: skipping them would pass old results off as the new config's
+            job, change = changed[0]
+            more = f" (and {len(changed) - 1} more runs)" if len(changed) > 1 else ""
+            raise _refuse_changed(job.folder(out, profile.name), change + more)
+        plans.append(SweepPlan(name, profile, jobs, todo))
+    return plans
+
+
+def status(profile_name: str, out: str | Path = "runs", data: str | Path | None = "data") -> list[tuple[Job, str]]:
+    """The state of every job of a profile (see :func:`job_state`); with ``data``, a job that ``out`` does
+    not have is ``parked`` if it waits in ``<data>/_inflight`` uncollected (:mod:`rtw.sweep.parking`;
+    ``parked-stale``: with another config, so a sweep will not resume it), else ``committed`` if its
+    result is in ``<data>/<profile>/`` (a sweep into ``out`` trains it again)."""
+    profile = load_profile(profile_name)
+    waiting = parked(profile.name, data, profile.saved_config) if data is not None else {}
+    rows = []
+    for j in profile.jobs():
+        state = job_state(j, Path(out), profile.name)
+        if state == "missing" and data is not None:
+            if (j.task, j.method, j.seed) in waiting:
+                state = "parked" if waiting[(j.task, j.method, j.seed)] else "parked-stale"
+            elif (j.folder(Path(data), profile.name) / "eval.json").exists():
+                state = "committed"
+        rows.append((j, state))
+    return rows
