@@ -26,6 +26,7 @@ from rtw.envs import navigation as nav
 from rtw.evaluation.controllers import PolicyController
 from rtw.evaluation.protocol import evaluate_controller
 from rtw.method.ppo import make_ppo
+from rtw.runs.config import StudentConfig
 
 
 class _Budget(BaseCallback):
@@ -95,16 +96,15 @@ def main() -> None:
         overrides[k] = type(getattr(nav.NavConfig(), k))(v)
     venv = VecMonitor(nav.make_vec(args.n_envs, seed=args.seed, split="train", **overrides))
     net = [int(x) for x in args.net.split(",")]
-    model = make_ppo(
-        venv,
-        seed=args.seed,
+    student = StudentConfig(
         net_arch=net,
         n_steps=args.n_steps,
         batch_size=args.batch,
         n_epochs=args.epochs,
         learning_rate=args.lr,
         gamma=args.gamma,
-    )
+    )  # the other fields at their defaults: SB3's
+    model = make_ppo(venv, student, seed=args.seed)
     cb = _Budget(args.minutes * 60)
     t0 = time.time()
     model.learn(args.total_steps, callback=cb)

@@ -325,18 +325,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
-    from rtw.sweep import jobs as experiments
+    from rtw.sweep import jobs, plan, profiles, runner
 
     if args.command == "train":
         from rtw.runs import interrupt
 
-        job = experiments.Job(args.task, args.method, args.seed)
+        job = profiles.Job(args.task, args.method, args.seed)
         try:
-            summary = experiments.run_job(
+            summary = jobs.run_job(
                 args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend
             )
         except interrupt.Interrupted as exc:
-            run = experiments.interrupted_line(f"{job.task}/{job.method}/seed{job.seed}", exc.checkpoint)
+            run = jobs.interrupted_line(f"{job.task}/{job.method}/seed{job.seed}", exc.checkpoint)
             saved = "" if exc.checkpoint is None else f", checkpoint {exc.checkpoint['path']}"
             raise interrupt.Interrupted(
                 exc.signum,
@@ -346,18 +346,18 @@ def _dispatch(args: argparse.Namespace) -> int:
         _print_json(summary)
         return 0
     if args.command == "sweep":
-        profiles = {n: experiments.load_profile(n) for n in experiments.profile_names(args.profile)}
+        chosen = {n: profiles.load_profile(n) for n in profiles.profile_names(args.profile)}
         picked = {
             n: [
                 j
                 for j in profile.jobs()
                 if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
             ]
-            for n, profile in profiles.items()
+            for n, profile in chosen.items()
         }
         if not any(picked.values()):
-            every = [j for profile in profiles.values() for j in profile.jobs()]
-            which = ", ".join(repr(p.name) for p in profiles.values())
+            every = [j for profile in chosen.values() for j in profile.jobs()]
+            which = ", ".join(repr(p.name) for p in chosen.values())
             raise ValueError(
                 f"no run of profile {which} matches --tasks {' '.join(args.tasks or ['(any)'])} "
                 f"--methods {' '.join(args.methods or ['(any)'])}; its tasks are "
@@ -366,8 +366,8 @@ def _dispatch(args: argparse.Namespace) -> int:
             )
         from tqdm.auto import tqdm
 
-        plans = experiments.plan_sweep(
-            list(profiles),
+        plans = plan.plan_sweep(
+            list(chosen),
             args.out,
             only=list(dict.fromkeys(j for jobs in picked.values() for j in jobs)),
             data=args.data,
@@ -381,7 +381,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                 if line.startswith(("done ", "FAILED ")):
                     bar.update(1)
 
-            results = experiments.run_sweep(plans, args.out, args.workers, args.backend, echo, args.progress_every)
+            results = runner.run_sweep(plans, args.out, args.workers, args.backend, echo, args.progress_every)
         return 1 if any("error" in r for r in results) else 0
     if args.command == "status":
         data = args.data
@@ -389,11 +389,11 @@ def _dispatch(args: argparse.Namespace) -> int:
             data = "data" if Path("data").is_dir() else None
         elif not Path(data).is_dir():
             raise FileNotFoundError(f"--data {data}: no such folder (the committed results to count)")
-        names = experiments.profile_names(args.profile)
+        names = profiles.profile_names(args.profile)
         counts: dict[str, int] = {}
         for name in names:
-            prefix = f"{experiments.load_profile(name).name}: " if len(names) > 1 else ""
-            for job, state in experiments.status(name, args.out, data):
+            prefix = f"{profiles.load_profile(name).name}: " if len(names) > 1 else ""
+            for job, state in plan.status(name, args.out, data):
                 counts[state] = counts.get(state, 0) + 1
                 print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}")
         print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
@@ -409,8 +409,8 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "park":
         from rtw.sweep.parking import park
 
-        for name in experiments.profile_names(args.profile):
-            profile = experiments.load_profile(name)
+        for name in profiles.profile_names(args.profile):
+            profile = profiles.load_profile(name)
             parked, removed, skipped = park(args.out, profile.name, args.data, profile.saved_config)
             print(
                 f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.name} (commit that folder); "
@@ -438,8 +438,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from rtw.sweep.collect import collect
 
         written = []
-        for name in experiments.profile_names(args.profile):
-            stem = experiments.load_profile(name).name  # a profile file's results folder is its stem
+        for name in profiles.profile_names(args.profile):
+            stem = profiles.load_profile(name).name  # a profile file's results folder is its stem
             written += collect(args.out, stem, args.data)
         write_data_readme(args.data)
         print(f"collected {len(written)} files into {args.data}/")

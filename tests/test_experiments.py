@@ -15,7 +15,9 @@ from rtw.analysis.results import (
     threshold_summary,
 )
 from rtw.sweep import jobs as experiments
+from rtw.sweep import locks, profiles
 from rtw.sweep.jobs import job_state
+from rtw.sweep.plan import plan_sweep
 from rtw.sweep.profiles import Job, load_profile
 from rtw.sweep.runner import sweep
 
@@ -82,13 +84,13 @@ def test_an_empty_lock_is_held_while_young_and_stale_after(tmp_path):
 
     lock = tmp_path / "lock"
     lock.write_text("")  # its creator has not written its pid yet
-    assert experiments._lock_is_held(lock)
-    assert not experiments._take_lock(lock)
-    old = lock.stat().st_mtime - 2 * experiments._LOCK_WRITE_GRACE_S
+    assert locks.lock_is_held(lock)
+    assert not locks.take_lock(lock)
+    old = lock.stat().st_mtime - 2 * locks._LOCK_WRITE_GRACE_S
     os.utime(lock, (old, old))  # left empty by a crash
-    assert not experiments._lock_is_held(lock)
-    assert experiments._take_lock(lock) and lock.read_text() == str(os.getpid())
-    assert not experiments._lock_is_held(tmp_path / "absent")
+    assert not locks.lock_is_held(lock)
+    assert locks.take_lock(lock) and lock.read_text() == str(os.getpid())
+    assert not locks.lock_is_held(tmp_path / "absent")
 
 
 def test_bad_profiles_are_named(tmp_path):
@@ -176,7 +178,7 @@ def test_cli_train_and_status(tmp_path, capsys):
         main(["train", "--task", "tiny", "--method", "nope", "--profile", "smoke", "--out", str(tmp_path)])
     assert exit_info.value.code == 2 and "invalid choice: 'nope'" in capsys.readouterr().err
     assert main(["evaluate", str(tmp_path / "missing")]) == 2
-    assert experiments.PROFILES
+    assert profiles.PROFILES
 
 
 def _results(out, profile="smoke"):
@@ -410,7 +412,7 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
         (group / f"{name}.toml").write_text(
             f'extends = "smoke"\n[sweep]\ntasks = ["tiny"]\nmethods = ["er"]\nseeds = {seeds}\n'
         )
-    assert [Path(n).stem for n in experiments.profile_names(group)] == ["variant_a", "variant_b"]
+    assert [Path(n).stem for n in profiles.profile_names(group)] == ["variant_a", "variant_b"]
     out, lines = tmp_path / "runs", []
     results = sweep(group, out, workers=2, echo=lines.append, data=None)
     assert sorted((r["profile"], r["seed"]) for r in results) == [("variant_a", 0), ("variant_b", 0), ("variant_b", 1)]
@@ -430,7 +432,7 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
     committed = Job("tiny", "er", 1).folder(tmp_path / "data", "variant_b")
     committed.mkdir(parents=True)
     (committed / "eval.json").write_text("{}")
-    plans = experiments.plan_sweep(
+    plans = plan_sweep(
         group, out, [Job("tiny", "er", 0), Job("tiny", "er", 1)], lines.append, tmp_path / "data", True
     )
     assert [(p.profile.name, p.jobs) for p in plans] == [
@@ -439,13 +441,13 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
     ]
     # the same file named twice counts once
     same = [group / "variant_a.toml", str(group / "variant_a.toml").replace(str(tmp_path), str(tmp_path) + "/.")]
-    assert len(experiments.profile_names(same)) == 1
+    assert len(profiles.profile_names(same)) == 1
     (group / "copy").mkdir()
     (group / "copy" / "variant_a.toml").write_text('extends = "smoke"\n')
     with pytest.raises(ValueError, match="share the name 'variant_a'"):
-        experiments.profile_names([group, group / "copy" / "variant_a.toml"])
+        profiles.profile_names([group, group / "copy" / "variant_a.toml"])
     with pytest.raises(ValueError, match="holds no .toml profile"):
-        experiments.profile_names(tmp_path / "runs" / "variant_a" / "tiny")
+        profiles.profile_names(tmp_path / "runs" / "variant_a" / "tiny")
 
 
 def test_skip_committed_trains_only_what_data_lacks(tmp_path):
@@ -459,7 +461,7 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
     assert lines[0] == f"sweep smoke: leaving out 1 runs committed in {data}/"
     assert not jobs[0].folder(out, "smoke").exists() and job_state(jobs[1], out, "smoke") == "done"
     # the plan a sweep runs (and the CLI sizes its progress bar by): committed left out, done not redone
-    (plan,) = experiments.plan_sweep("smoke", out, [*jobs, Job("tiny", "er", 2)], lines.append, data, True)
+    (plan,) = plan_sweep("smoke", out, [*jobs, Job("tiny", "er", 2)], lines.append, data, True)
     assert (plan.jobs, plan.todo) == ([jobs[1], Job("tiny", "er", 2)], [Job("tiny", "er", 2)])
     # a proxy whose student is committed (no checkpoint in out) cannot run: left out, not failed
     student = Job("offroad", "er", 0).folder(data, "smoke")

@@ -19,24 +19,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from rtw.evaluation.controllers import PolicyController
+from rtw.method.ppo import SpacesOnlyEnv
 from rtw.runs.checkpoints import load_checkpoint, obs_normalizer
 from rtw.runs.files import atomic_write_bytes, read_config
 
 POLICY_FILE = "policy.zip"
 NORMALIZE_FILE = "vecnormalize.pkl"
-
-
-class _SpacesOnly(gym.Env):
-    """An env that only has spaces: what ``VecNormalize`` needs to be built and saved offline."""
-
-    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
-        self.observation_space, self.action_space = observation_space, action_space
 
 
 def _same_zip_members(data: bytes, path: Path) -> bool:
@@ -70,7 +63,7 @@ def export_student(checkpoint: str | Path, dest: str | Path) -> list[Path]:
     if norm is None:
         stale.unlink(missing_ok=True)
         return written
-    venv = DummyVecEnv([lambda: _SpacesOnly(model.observation_space, model.action_space)])
+    venv = DummyVecEnv([lambda: SpacesOnlyEnv(model.observation_space, model.action_space)])
     vn = VecNormalize(
         venv,
         training=False,

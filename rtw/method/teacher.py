@@ -39,28 +39,12 @@ import torch as th
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from rtw.method.ppo import make_ppo
+from rtw.method.ppo import SpacesOnlyEnv, make_ppo
 from rtw.method.shaping import IterationStats
 from rtw.method.teacher_config import TEACHER_REWARDS, TeacherConfig
 from rtw.method.weights import WeightSource
 
 __all__ = ["TEACHER_REWARDS", "Teacher", "TeacherConfig", "action_to_weights", "teacher_drift"]
-
-
-class _SpacesOnly(gym.Env):
-    """Carries the teacher's spaces for SB3's constructor; never stepped."""
-
-    def __init__(self, obs_dim: int, n_aux: int) -> None:
-        self.observation_space = gym.spaces.Box(-10.0, 10.0, (obs_dim,), np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (n_aux,), np.float32)
-
-    def reset(
-        self, *, seed: int | None = None, options: dict | None = None
-    ) -> tuple:  # pragma: no cover - never called
-        raise RuntimeError("the teacher's placeholder env is not meant to be stepped")
-
-    def step(self, action: np.ndarray) -> tuple:  # pragma: no cover - never called
-        raise RuntimeError("the teacher's placeholder env is not meant to be stepped")
 
 
 def action_to_weights(action: np.ndarray) -> np.ndarray:
@@ -81,19 +65,14 @@ class Teacher(WeightSource):
         self.config = cfg = config or TeacherConfig()
         self.frame_size = 2 * n_aux + 1
         self.state_size = cfg.history * self.frame_size
+        spaces = SpacesOnlyEnv(
+            gym.spaces.Box(-10.0, 10.0, (self.state_size,), np.float32), gym.spaces.Box(-1.0, 1.0, (n_aux,), np.float32)
+        )
         self.model = make_ppo(
-            DummyVecEnv([lambda: _SpacesOnly(self.state_size, n_aux)]),
+            DummyVecEnv([lambda: spaces]),
+            cfg,
             seed=seed,
-            net_arch=cfg.net_arch,
-            log_std_init=cfg.log_std_init,
-            learning_rate=cfg.learning_rate,
-            n_steps=cfg.n_steps,
             batch_size=cfg.batch_size or cfg.n_steps,
-            n_epochs=cfg.n_epochs,
-            gamma=cfg.gamma,
-            gae_lambda=cfg.gae_lambda,
-            clip_range=cfg.clip_range,
-            ent_coef=cfg.ent_coef,
             normalize_advantage=cfg.normalize_advantage,
         )
         self.model.set_logger(configure(None, []))

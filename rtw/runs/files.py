@@ -91,6 +91,28 @@ def same_config(saved: dict[str, Any], expected: dict[str, Any]) -> bool:
         return False
 
 
+def config_diff(saved: dict[str, Any], expected: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """``(field, saved value, expected value)`` for every field in which a run's ``config.json`` (``saved``)
+    differs from ``expected`` (:func:`config_as_saved`), nested fields dotted (``student.n_steps``). A
+    field missing from ``saved`` is read at its default, as :func:`same_config` does."""
+    if not same_config(saved, expected):
+        try:
+            saved = config_as_saved(RunConfig(**saved))
+        except (TypeError, ValueError):
+            pass
+    else:
+        return []
+    a, b = _flat(saved), _flat(expected)
+    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
+
+
 def read_config(run_dir: str | Path) -> RunConfig:
     """The :class:`RunConfig` saved in ``run_dir/config.json``; ``ValueError`` naming the file if it is
     corrupt or not a run's config."""

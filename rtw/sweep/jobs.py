@@ -12,17 +12,10 @@ from typing import Any
 from rtw.evaluation.baselines import evaluate_baseline, evaluate_proxy
 from rtw.runs import interrupt
 from rtw.runs.config import METHODS
-from rtw.runs.files import defined, read_json
+from rtw.runs.files import config_diff, defined, read_json
 from rtw.sweep.locks import lock_is_held, take_lock
 from rtw.sweep.profiles import CONTROLLER_METHODS, PROXY_TASK, Job, Profile, load_profile, validate_job
 from rtw.train.loop import train
-
-
-def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
-    return out
 
 
 def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
@@ -31,10 +24,8 @@ def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
     path = job.folder(Path(out), profile.name) / "config.json"
     if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
         return None
-    saved = _flat(read_json(path))
-    new = _flat(profile.saved_config(job.task, job.method, job.seed))
-    differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
-    return ", ".join(f"{k} {saved.get(k)!r} -> {new.get(k)!r}" for k in differing) or None
+    differing = config_diff(read_json(path), profile.saved_config(job.task, job.method, job.seed))
+    return ", ".join(f"{k} {old!r} -> {new!r}" for k, old, new in differing) or None
 
 
 def _refuse_changed(folder: Path, change: str) -> ValueError:

@@ -49,6 +49,7 @@ from rtw.runs.files import (
     atomic_write_bytes,
     atomic_write_text,
     config_as_saved,
+    config_diff,
     provenance,
     read_json,
     same_config,
@@ -328,7 +329,9 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
     new = config_as_saved(cfg)
     if saved == new:
         return False
-    differing = sorted(k for k in set(saved) | set(new) if saved.get(k) != new.get(k))
+    differing = [k for k, _, _ in config_diff(saved, new)]
+    if not differing:
+        return False
     if differing != ["total_timesteps"]:
         raise ValueError(f"cannot extend {run_dir}: its config differs in {differing}, not only in total_timesteps")
     if new["total_timesteps"] < saved["total_timesteps"]:

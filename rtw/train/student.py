@@ -41,19 +41,4 @@ def make_student_env(cfg: RunConfig) -> tuple[VecEnv, RewardWeighting, VecEnv]:
 def make_student(cfg: RunConfig, env: VecEnv) -> PPO:
     """The student's untrained PPO (Table I, "Student") on ``env``, seeded with the run's seed."""
     s = cfg.student
-    return make_ppo(
-        env,
-        seed=cfg.seed,
-        net_arch=s.net_arch,
-        log_std_init=s.log_std_init,
-        learning_rate=s.learning_rate,
-        n_steps=s.n_steps,
-        batch_size=s.batch_size,
-        n_epochs=s.n_epochs,
-        gamma=s.gamma,
-        gae_lambda=s.gae_lambda,
-        clip_range=s.clip_range,
-        ent_coef=s.ent_coef,
-        vf_coef=s.vf_coef,
-        max_grad_norm=s.max_grad_norm,
-    )
+    return make_ppo(env, s, seed=cfg.seed, vf_coef=s.vf_coef, max_grad_norm=s.max_grad_norm)
