@@ -9,7 +9,9 @@ run ``make figures`` after it, and compare.
 
 Without a second folder, the tables are regenerated from ``data/`` into a temporary folder and compared
 with the first (default: the committed ``figures/``, so that a bare run checks them against ``data/``).
-Prints one line per differing file; last stdout line: JSON ``{"files", "identical", "differing"}``;
+``--renamed OLD=NEW ...`` compares modulo module names that the generated text cites and a refactor moved
+(the only change a code move may make to them). Prints one line per differing file; last stdout line:
+JSON ``{"files", "identical", "differing"}``;
 exit status 1 if any file differs or is missing on one side.
 """
 
@@ -26,18 +28,22 @@ TIMING = re.compile(rb"\bin \d+(\.\d+)? s\. Do not edit\b")
 """The one line that changes from run to run: how long ``make figures`` took."""
 
 
-def comparable(path: Path) -> bytes:
-    """The file's bytes with the timing line blanked out."""
-    return b"\n".join(TIMING.sub(b"in <t> s. Do not edit", line) for line in path.read_bytes().split(b"\n"))
+def comparable(path: Path, renamed: dict[bytes, bytes] | None = None) -> bytes:
+    """The file's bytes with the timing line blanked out and each old name of ``renamed`` (a module a
+    generated text cites, moved by a refactor) replaced by its new one."""
+    data = path.read_bytes()
+    for old, new in (renamed or {}).items():
+        data = re.sub(rb"(?<![\w.])" + re.escape(old) + rb"(?![\w])", new, data)
+    return b"\n".join(TIMING.sub(b"in <t> s. Do not edit", line) for line in data.split(b"\n"))
 
 
-def compare(before: Path, after: Path) -> dict[str, list[str]]:
+def compare(before: Path, after: Path, renamed: dict[bytes, bytes] | None = None) -> dict[str, list[str]]:
     """``{"identical": [...], "differing": [...]}``: file names of ``*.md`` and ``*.csv`` in either folder."""
     names = sorted({p.name for d in (before, after) for p in d.iterdir() if p.suffix in (".md", ".csv")})
     out: dict[str, list[str]] = {"identical": [], "differing": []}
     for name in names:
         a, b = before / name, after / name
-        same = a.exists() and b.exists() and comparable(a) == comparable(b)
+        same = a.exists() and b.exists() and comparable(a, renamed) == comparable(b)
         out["identical" if same else "differing"].append(name)
     return out
 
@@ -47,7 +53,15 @@ def main() -> int:
     ap.add_argument("before", type=Path, nargs="?", default=Path("figures"), help="figures folder made before")
     ap.add_argument("after", type=Path, nargs="?", help="figures folder made after it (default: regenerate)")
     ap.add_argument("--data", type=Path, default=Path("data"), help="results folder to regenerate from")
+    ap.add_argument(
+        "--renamed",
+        nargs="*",
+        default=[],
+        metavar="OLD=NEW",
+        help="module names the files of BEFORE cite that a refactor renamed (rtw.results=rtw.analysis.results)",
+    )
     args = ap.parse_args()
+    renamed = {a.split("=")[0].encode(): a.split("=")[1].encode() for a in args.renamed}
     with tempfile.TemporaryDirectory() as tmp:
         after = args.after
         if after is None:
@@ -55,7 +69,7 @@ def main() -> int:
 
             after = Path(tmp) / "figures"
             make_all(args.data, after)
-        result = compare(args.before, after)
+        result = compare(args.before, after, renamed)
     for name in result["differing"]:
         print(f"differs: {name}")
     n = len(result["identical"]) + len(result["differing"])

@@ -121,7 +121,7 @@ class TorchNav:
 
 
 class TorchOffroad:
-    """``rtw.envs.offroad.vehicle_casadi.step_numpy`` and :class:`OffroadCost` (footprint roll/pitch) in PyTorch."""
+    """``rtw.envs.offroad.vehicle_numpy.step_numpy`` and :class:`OffroadCost` (footprint roll/pitch) in PyTorch."""
 
     def __init__(self, view: Any, cost: OffroadCost, dtype: torch.dtype) -> None:
         self.view, self.np_cost, self.dtype = view, cost, dtype

@@ -1,4 +1,4 @@
-"""Throughput and exactness of the navigation env (issue 3).
+"""Throughput and exactness of the navigation env.
 
 Measures env-steps per CPU-second of this (single-threaded) process, and per wall-second,
 of the whole ``step`` (dynamics, collision, lidar, reward, info, resets) for

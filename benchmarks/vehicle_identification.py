@@ -10,7 +10,7 @@ open-loop position error on held-out drives (other terrains) for the initial gue
     python benchmarks/vehicle_identification.py [--drives 10] [--difficulty 0.6]
 
 Last stdout line: JSON with the fitted values and the errors. The fitted values are the defaults of
-:class:`rtw.envs.offroad.vehicle_casadi.VehicleParams`.
+:class:`rtw.envs.offroad.vehicle_numpy.VehicleParams`.
 """
 
 from __future__ import annotations

@@ -332,9 +332,7 @@ def _dispatch(args: argparse.Namespace) -> int:
 
         job = profiles.Job(args.task, args.method, args.seed)
         try:
-            summary = jobs.run_job(
-                args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend
-            )
+            summary = jobs.run_job(args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend)
         except interrupt.Interrupted as exc:
             run = jobs.interrupted_line(f"{job.task}/{job.method}/seed{job.seed}", exc.checkpoint)
             saved = "" if exc.checkpoint is None else f", checkpoint {exc.checkpoint['path']}"

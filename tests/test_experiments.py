@@ -432,9 +432,7 @@ def test_a_folder_of_profiles_is_swept_in_one_pool_and_reported_per_profile(tmp_
     committed = Job("tiny", "er", 1).folder(tmp_path / "data", "variant_b")
     committed.mkdir(parents=True)
     (committed / "eval.json").write_text("{}")
-    plans = plan_sweep(
-        group, out, [Job("tiny", "er", 0), Job("tiny", "er", 1)], lines.append, tmp_path / "data", True
-    )
+    plans = plan_sweep(group, out, [Job("tiny", "er", 0), Job("tiny", "er", 1)], lines.append, tmp_path / "data", True)
     assert [(p.profile.name, p.jobs) for p in plans] == [
         ("variant_a", [Job("tiny", "er", 0)]),
         ("variant_b", [Job("tiny", "er", 0)]),

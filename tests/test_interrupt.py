@@ -211,7 +211,7 @@ def test_a_second_signal_exits_at_once_in_one_line(tmp_path):
     """The first signal asks for a clean stop; a second one, before that is done, exits at once."""
     code = (
         "import os, signal, time\n"
-        "from rtw import interrupt\n"
+        "from rtw.runs import interrupt\n"
         "with interrupt.graceful('rtw sweep'):\n"
         "    os.kill(os.getpid(), signal.SIGINT)\n"
         "    time.sleep(0.2)\n"

@@ -123,7 +123,7 @@ def test_every_artefact_exists_and_is_not_empty(made: tuple[Path, Path, list[Pat
 
 
 def test_make_all_twice_gives_the_same_bytes(made: tuple[Path, Path, list[Path]], tmp_path: Path) -> None:
-    """Issue 16 item 8: ``make figures`` on a clean tree leaves it clean, so every artefact (tables, README,
+    """``make figures`` on a clean tree leaves it clean, so every artefact (tables, README,
     PNG and PDF) depends on the data only: no run time, date, software version or absolute path."""
     data, out, _ = made
     again = tmp_path / "again"

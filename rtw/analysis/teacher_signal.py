@@ -1,5 +1,6 @@
-"""The teacher's signal (issue 26): how far one decision of RTW's teacher moves the student's success,
-against the noise of the reward the teacher learns from, and how many decisions it would need to see it.
+"""The teacher's signal (docs/decisions.md, "The teacher's signal"): how far one decision of RTW's teacher
+moves the student's success, against the noise of the reward the teacher learns from, and how many decisions
+it would need to see it.
 
 Read from the ``progress.csv`` of RTW runs (one row per student iteration ``t``):
 

@@ -149,10 +149,11 @@ class OffroadCost:
 OFFROAD_MPPI_CONFIG = MPPIConfig(
     noise_sigma=(0.2, 0.5), temperature=5.0, control_cost_weight=0.0, smoothing="savgol", smoothing_window=7
 )
-"""Tuned defaults for off-road: inputs [steer rad, speed command m/s]. On the 30 held-out terrains
-(rollover angle 30 deg, two controller seeds) a softer softmin (lambda = 5 instead of 0.1) with a
-7-step Savitzky-Golay filter had the best mean success (0.45 vs 0.32 for lambda = 0.1 unsmoothed);
-the spread between seeds (about 0.2) was as large as the differences between these settings."""
+"""Tuned defaults for off-road: inputs [steer rad, speed command m/s]. Tuned on the first off-road task's
+30 held-out terrains (``hills_v1``, predicted-rollover angle then 30 deg; two controller seeds): a softer
+softmin (lambda = 5 instead of 0.1) with a 7-step Savitzky-Golay filter had the best mean success (0.45 vs
+0.32 for lambda = 0.1 unsmoothed); the spread between seeds (about 0.2) was as large as the differences
+between these settings."""
 
 
 @dataclass

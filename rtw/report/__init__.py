@@ -29,7 +29,7 @@ interval statistics are :mod:`rtw.analysis.results`'. Everything a notebook uses
 
 from __future__ import annotations
 
-from rtw.report.build import describe_data, make_all, update_report, write_data_readme
+from rtw.report.build import make_all
 from rtw.report.claims import VERDICTS, claims, weight_phases
 from rtw.report.format import latex_table, markdown_table
 from rtw.report.paper import (
@@ -47,6 +47,7 @@ from rtw.report.paper import (
     THRESHOLDS,
 )
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, seed_curves, to_png, weight_columns
+from rtw.report.readmes import describe_data, update_report, write_data_readme
 from rtw.report.resultset import ResultSet, load, profiles_in, select_profile
 from rtw.report.tables import (
     ablation_display,

@@ -1,4 +1,5 @@
-"""The navigation weight landscape (issue 14): which fixed weighting of the auxiliary terms is best?
+"""The navigation weight landscape (docs/decisions.md, "Navigation baselines and open questions"): which fixed
+weighting of the auxiliary terms is best?
 
 The 2-level factorial over (collision, progress, safety) in {0, 1}: the corners (1, 1, 1) and
 (0, 0, 0) are the base profile's ``er`` and ``primary_only`` runs, the centre 0.5 its ``half`` runs, and

@@ -1,4 +1,5 @@
-"""A wrong expert on navigation (issue 14): ER and RTW with the same mis-specified safety term.
+"""A wrong expert on navigation (docs/decisions.md, "Navigation baselines and open questions"): ER and RTW with
+the same mis-specified safety term.
 
 Reads ``data/nav_misspecified/nav/{er,rtw}/`` (profile ``rtw/profiles/misspecified/nav_misspecified.toml``)
 beside the base profile's ER and RTW with the correct terms: final success with 95 % CIs, RTW minus ER

@@ -1,5 +1,6 @@
-"""The off-road task's own tables: its calibration against baselines that do not learn (issue 13), and
-Table II of the first off-road task (``hills_v1``, ``data/offroad_v1``) kept beside the current one."""
+"""The off-road task's own tables: its calibration against baselines that do not learn (docs/decisions.md,
+"The rock-field terrain"), and Table II of the first off-road task (``hills_v1``, ``data/offroad_v1``) kept
+beside the current one."""
 
 from __future__ import annotations
 
@@ -83,8 +84,9 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
             ]
         )
         note = (
-            "Calibration of the off-road task (issue 13) against baselines that do not learn and against ER, "
-            "never against RTW; computed by `rtw.analysis.calibration.offroad_calibration` from "
+            "Calibration of the off-road task (docs/decisions.md, 'The rock-field terrain') against baselines that "
+            "do not learn and against ER, never against RTW; computed by "
+            "`rtw.analysis.calibration.offroad_calibration` from "
             f"`data/{profile}/offroad/{{heuristic,mppi,er}}/`. "
             f"Heuristic success by speed: {cal.get('heuristic_success_by_speed') or 'no data'}.\n\n"
         )
@@ -104,7 +106,7 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
         disp = [(sub, df) for sub, df in disp if sub.startswith("Off-road")]
         note = (
             "The first off-road task (`rtw/profiles/offroad_v1.toml`: `hills_v1` terrain, difficulty 0.7, 8-10 m "
-            "course), replaced in issue 13 because driving straight at the goal at 3 m/s solved it (88 %). "
+            "course), replaced because driving straight at the goal at 3 m/s solved it (88 %). "
             "Kept as measured then.\n\n"
         )
         footer = bootstrap_footer(data_dir, [f for f in run_folders(data_dir, V1_PROFILE) if f.parts[-3] == "offroad"])

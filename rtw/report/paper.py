@@ -46,7 +46,7 @@ PAPER_TABLE1: dict[str, dict[str, Any]] = {
     },
 }
 """The paper's Table I. ``student.n_steps`` is Table I's "Timesteps/iter", read as SB3's rollout
-length per env (see :class:`rtw.train.loop.StudentConfig`)."""
+length per env (see :class:`rtw.runs.config.StudentConfig`)."""
 
 
 TABLE1_LABELS = {

@@ -40,7 +40,7 @@ from rtw.report.resultset import ResultSet
 
 
 def config_values(cfg: Any) -> dict[str, Any]:
-    """The Table I fields of a :class:`rtw.train.loop.RunConfig`."""
+    """The Table I fields of a :class:`rtw.runs.config.RunConfig`."""
     k = envs.reward_spec(cfg.task).n_aux
     s, t = cfg.student, cfg.teacher
     return {
@@ -60,10 +60,10 @@ def config_values(cfg: Any) -> dict[str, Any]:
 
 
 def _profile_values(profile: str | Path, task: str) -> tuple[dict[str, Any] | None, str]:
-    from rtw.sweep import jobs as experiments  # the training stack (torch): loaded only when a table reads a profile
+    from rtw.sweep import profiles  # not at the top: the report reads profiles only for these tables
 
     try:
-        cfg = experiments.load_profile(profile).run_config(task, "rtw", 0)
+        cfg = profiles.load_profile(profile).run_config(task, "rtw", 0)
     except ValueError as exc:
         return None, f"profile {profile!r}: {exc}"
     return config_values(cfg), ""
@@ -270,11 +270,11 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
     ``n_seeds``, ``seeds``, ``success_mean``, ``ci_low``, ``ci_high`` (fractions) and
     ``diff_vs_rtw`` with its 95 % bootstrap CI (this variant minus the base RTW on the same seeds).
     """
-    from rtw.sweep import jobs as experiments  # the training stack (torch): loaded only when a table reads a profile
+    from rtw.sweep import profiles  # not at the top: the report reads profiles only for these tables
 
     root = Path(data_dir)
     base_final = results.final_table(root, base) if (root / base).exists() else pd.DataFrame()
-    ref = experiments.load_profile(base) if base in experiments.PROFILES else None
+    ref = profiles.load_profile(base) if base in profiles.PROFILES else None
 
     def base_runs(task: str, method: str, seeds: Sequence[int]) -> pd.DataFrame:
         if base_final.empty:
@@ -315,7 +315,7 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
         final = results.final_table(root, path.stem) if (root / path.stem).exists() else pd.DataFrame()
         if final.empty:
             continue
-        prof = experiments.load_profile(path)
+        prof = profiles.load_profile(path)
         for (task, method), g in final.groupby(["task", "method"]):
             g = g.sort_values("seed")
             seeds = g["seed"].tolist()

@@ -1,4 +1,5 @@
-"""``figures/teacher_signal.*``: why Table I's teacher cannot learn here, as a power analysis (issue 26).
+"""``figures/teacher_signal.*``: why Table I's teacher cannot learn here, as a power analysis
+(docs/decisions.md, "The teacher's signal").
 
 Per task of the result set shown: the transitions the teacher gets, the effect one of its decisions has on
 the student's success (a 95 % bound), its reward's noise, and the transitions it would need to detect that

@@ -11,10 +11,9 @@ from typing import Any
 
 from rtw.evaluation.baselines import evaluate_baseline, evaluate_proxy
 from rtw.runs import interrupt
-from rtw.runs.config import METHODS
 from rtw.runs.files import config_diff, defined, read_json
 from rtw.sweep.locks import lock_is_held, take_lock
-from rtw.sweep.profiles import CONTROLLER_METHODS, PROXY_TASK, Job, Profile, load_profile, validate_job
+from rtw.sweep.profiles import Job, Profile, load_profile, validate_job
 from rtw.train.loop import train
 
 
@@ -22,7 +21,7 @@ def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
     """How the config saved in a training job's run folder differs from the profile's (``"a.b 1 -> 2,
     ..."``), or ``None`` when it does not (or there is no saved config, or the job trains nothing)."""
     path = job.folder(Path(out), profile.name) / "config.json"
-    if job.task == PROXY_TASK or job.method in CONTROLLER_METHODS or not path.exists():
+    if job.kind != "train" or not path.exists():
         return None
     differing = config_diff(read_json(path), profile.saved_config(job.task, job.method, job.seed))
     return ", ".join(f"{k} {old!r} -> {new!r}" for k, old, new in differing) or None
@@ -58,13 +57,13 @@ def run_job(
     """
     profile = load_profile(profile_name)
     validate_job(job)  # bad names, bad configs, a proxy without its student: refused before any folder is made
-    if job.task != PROXY_TASK:
-        profile.run_config(job.task, job.method if job.method in METHODS else "er", job.seed)
+    if job.kind != "proxy":
+        profile.run_config(job.task, job.method if job.kind == "train" else "er", job.seed)
     profile.check_env(job.task)
     folder = job.folder(Path(out), profile.name)
-    if job.task == PROXY_TASK and not (folder / "eval.json").exists():
+    if job.kind == "proxy" and not (folder / "eval.json").exists():
         _proxy_student(profile, job, Path(out))
-    if extend and (job.method in CONTROLLER_METHODS or job.task == PROXY_TASK):
+    if extend and job.kind != "train":
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
     if (folder / "eval.json").exists() and not extend:  # finished (by another sweep since this one listed it)
         change = config_change(profile, job, out)
@@ -81,10 +80,10 @@ def run_job(
         }
     t0 = time.perf_counter()
     try:
-        if job.task == PROXY_TASK:
+        if job.kind == "proxy":
             student = _proxy_student(profile, job, Path(out)) / "checkpoint.pt"
             result = evaluate_proxy(job.task, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
-        elif job.method in CONTROLLER_METHODS:
+        elif job.kind == "baseline":
             cfg = profile.run_config(job.task, "er", job.seed)
             result = evaluate_baseline(job.task, job.method, job.seed, cfg, folder)
         else:

@@ -11,7 +11,7 @@ from typing import Any
 from rtw.sweep.jobs import _refuse_changed, config_change, job_state
 from rtw.sweep.locks import lock_is_held
 from rtw.sweep.parking import INFLIGHT, parked, unpark
-from rtw.sweep.profiles import PROXY_TASK, Job, Profile, load_profile, profile_names, validate_job
+from rtw.sweep.profiles import Job, Profile, load_profile, profile_names, validate_job
 
 
 def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
@@ -24,7 +24,7 @@ def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, 
     orphans = [
         j
         for j in jobs
-        if j.task == PROXY_TASK
+        if j.kind == "proxy"
         and (src := Job("offroad", j.method, j.seed)) not in jobs
         and job_state(src, out, profile.name) != "done"
     ]

@@ -40,12 +40,21 @@ CONTROLLER_METHODS = ("mppi", "mppi_local", "heuristic")
 
 @dataclass(frozen=True)
 class Job:
-    """One training run (or one evaluation of a controller that does not learn, when ``method`` is one
-    of ``CONTROLLER_METHODS``) of a sweep."""
+    """One run of a sweep, of one of three kinds (:attr:`kind`): a student trained on ``task`` with
+    ``method``; a baseline that does not learn evaluated on ``task`` (``method`` one of
+    ``CONTROLLER_METHODS``); or the Table III proxy (``task`` ``PROXY_TASK``) driving the trained off-road
+    student of ``method`` and ``seed``. The kind decides how the job runs; the folder layout is the same."""
 
     task: str
     method: str
     seed: int
+
+    @property
+    def kind(self) -> str:
+        """``"train"``, ``"baseline"`` or ``"proxy"``."""
+        if self.task == PROXY_TASK:
+            return "proxy"
+        return "baseline" if self.method in CONTROLLER_METHODS else "train"
 
     def folder(self, out: Path, profile: str) -> Path:
         return Path(out) / profile / self.task / self.method / f"seed{self.seed}"

@@ -16,7 +16,7 @@ from rtw.sweep import backends
 from rtw.sweep.jobs import _run_job_safely, interrupted_line
 from rtw.sweep.locks import lock_is_held
 from rtw.sweep.plan import SweepPlan, plan_sweep
-from rtw.sweep.profiles import PROXY_TASK, Job
+from rtw.sweep.profiles import Job
 from rtw.sweep.progress import LOG_NAME, SweepMonitor
 
 
@@ -104,7 +104,7 @@ def run_sweep(
         # the Table III proxy drives trained off-road students: it runs after the training jobs
         try:
             for proxy_phase in (False, True):
-                phase = [(p.name, j) for p in plans for j in p.todo if (j.task == PROXY_TASK) == proxy_phase]
+                phase = [(p.name, j) for p in plans for j in p.todo if (j.kind == "proxy") == proxy_phase]
                 if phase:
                     results += _execute(phase, str(out), workers, backend, loggers, tag)
         except interrupt.Interrupted as exc:
