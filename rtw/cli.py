@@ -409,9 +409,10 @@ def _dispatch(args: argparse.Namespace) -> int:
 
         for name in profiles.profile_names(args.profile):
             profile = profiles.load_profile(name)
-            parked, removed, skipped = park(args.out, profile.name, args.data, profile.saved_config)
+            parked, removed, skipped = park(args.out, profile.result_set, args.data, profile.saved_config)
             print(
-                f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.name} (commit that folder); "
+                f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.result_set} "
+                "(commit that folder); "
                 f"removed {len(removed)} since collected"
             )
             for folder in skipped:
@@ -437,8 +438,7 @@ def _dispatch(args: argparse.Namespace) -> int:
 
         written = []
         for name in profiles.profile_names(args.profile):
-            stem = profiles.load_profile(name).name  # a profile file's results folder is its stem
-            written += collect(args.out, stem, args.data)
+            written += collect(args.out, profiles.load_profile(name).result_set, args.data)
         write_data_readme(args.data)
         print(f"collected {len(written)} files into {args.data}/")
         return 0

@@ -6,7 +6,7 @@ from rtw import envs
 from rtw.report import PAPER_TABLE1
 from rtw.runs.config import RunConfig
 from rtw.sweep.profiles import PROFILE_DIR as PROFILES_DIR
-from rtw.sweep.profiles import PROFILES, load_profile
+from rtw.sweep.profiles import PROFILES, Job, load_profile
 
 
 def resolved(cfg, key):
@@ -150,3 +150,23 @@ def test_a_value_of_the_wrong_type_is_refused_naming_the_field_and_its_type(tmp_
     with pytest.raises(ValueError) as info:
         load_profile(path)
     assert str(info.value) == f"profile 'typed', {expect}"
+
+
+def test_a_grouped_profile_keeps_its_results_in_its_group_folder():
+    """A profile of a group of rtw/profiles/ (ablations, landscape, ...) has its runs in <out>/<group>/<name>/
+    and data/<group>/<name>/; it can be named by that result set; a profile file elsewhere keeps its stem."""
+    from rtw.report.resultset import profiles_in
+    from rtw.sweep.profiles import GROUPS, result_set_of
+
+    assert {"ablations", "calibration", "landscape", "misspecified"} <= set(GROUPS)
+    by_path = load_profile(Path(PROFILES_DIR) / "ablations" / "nav_rtw_lag0.toml")
+    by_name = load_profile("ablations/nav_rtw_lag0")
+    assert by_path.name == by_name.name == "nav_rtw_lag0"
+    assert by_path.result_set == by_name.result_set == "ablations/nav_rtw_lag0"
+    assert Job("nav", "rtw", 0).folder(Path("runs"), by_name.result_set) == Path(
+        "runs/ablations/nav_rtw_lag0/nav/rtw/seed0"
+    )
+    assert load_profile("quick").result_set == "quick" and result_set_of(Path("/elsewhere/ablations/x.toml")) == "x"
+    committed = profiles_in(Path(__file__).resolve().parent.parent / "data")  # the committed sets, grouped alike
+    assert "ablations/nav_rtw_lag0" in committed and "landscape/nav_landscape_c0_p0_s1" in committed
+    assert "quick" in committed and not any(name.startswith("_") for name in committed)

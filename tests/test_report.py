@@ -89,7 +89,7 @@ def make_fixture(root: Path, profile: str = "quick", seeds: tuple[int, ...] = (0
         _write_run(root / profile / "offroad_proxy" / method / "seed0", "offroad_proxy", method, 0, rng)
     if profile == "quick":  # one teacher ablation (a real profile of rtw/profiles/ablations) on two seeds
         for seed in (0, 1):
-            folder = root / "nav_rtw_updates5" / "nav" / "rtw" / f"seed{seed}"
+            folder = root / "ablations" / "nav_rtw_updates5" / "nav" / "rtw" / f"seed{seed}"
             _write_run(folder, "nav", "rtw", seed, rng, level=0.3)
     return root
 
@@ -271,7 +271,7 @@ def test_ablation_table_is_the_statistics_of_its_runs(made: tuple[Path, Path, li
     data, out, _ = made
     ab = pd.read_csv(out / "ablations.csv")
     row = ab[ab["variant"] == "nav_rtw_updates5"].iloc[0]
-    final = results.final_table(data, "nav_rtw_updates5")
+    final = results.final_table(data, "ablations/nav_rtw_updates5")
     base = results.final_table(data, "quick")
     base_rtw = base[(base["task"] == "nav") & (base["method"] == "rtw") & base["seed"].isin([0, 1])]
     assert row["change"] == "n_steps = 5" and row["seeds"] == "0 1"
@@ -332,7 +332,7 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
         (folder / "eval.json").write_text(json.dumps({"summary": summary, "episodes": []}))
 
     for c, p, s in product((0, 1), repeat=3):
-        profile = {(1, 1, 1): "quick", (0, 0, 0): "quick"}.get((c, p, s), f"nav_landscape_c{c}_p{p}_s{s}")
+        profile = {(1, 1, 1): "quick", (0, 0, 0): "quick"}.get((c, p, s), f"landscape/nav_landscape_c{c}_p{p}_s{s}")
         method = {(1, 1, 1): "er", (0, 0, 0): "primary_only"}.get((c, p, s), "er")
         for seed in range(3):
             write(profile, method, seed, 0.6 + 0.2 * c - 0.1 * s + 0.01 * seed)
@@ -361,7 +361,8 @@ def test_weight_landscape_recovers_known_effects(tmp_path: Path) -> None:
     assert "next (1, 1, 0) at 80.0 %." in landscape.landscape_note(one_seed, effects.iloc[:0], rtw_w)
     # the footer names the result sets drawn from, not the base profile alone
     label = folders_label(data, landscape.source_folders(data, runs, [0, 1, 2]))
-    assert label.startswith("data/nav_landscape_c0_p0_s1 (nav er), ") and "nav_landscape_c1_p1_s0 (nav er)" in label
+    assert label.startswith("data/landscape/nav_landscape_c0_p0_s1 (nav er), ")
+    assert "nav_landscape_c1_p1_s0 (nav er)" in label
     assert "data/quick (nav er, half, primary_only, rtw); seeds 0, 1, 2; no provenance.json" in label
     # bars from 0; the legend, above the panel, names the colours and RTW's final weights, and covers no bar
     fig = landscape.plot_landscape(table, landscape.factorial_effects(runs), rtw_w, pd.Series([0.7, 0.8, 0.75]))
@@ -387,8 +388,8 @@ def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
 
     data = tmp_path / "data"
     for profile, method, levels in (
-        ("nav_misspecified", "er", [0.2, 0.3, 0.1]),
-        ("nav_misspecified", "rtw", [0.6, 0.7, 0.5]),
+        ("misspecified/nav_misspecified", "er", [0.2, 0.3, 0.1]),
+        ("misspecified/nav_misspecified", "rtw", [0.6, 0.7, 0.5]),
     ):
         for seed, level in enumerate(levels):
             folder = data / profile / "nav" / method / f"seed{seed}"
@@ -413,7 +414,7 @@ def test_misspecified_figure_smooths_the_weights_and_keeps_its_legend_off_them(t
 
     data = tmp_path / "data"
     rng = np.random.default_rng(0)
-    for profile in ("nav_misspecified", "quick"):
+    for profile in ("misspecified/nav_misspecified", "quick"):
         for seed in range(2):
             folder = data / profile / "nav" / "rtw" / f"seed{seed}"
             folder.mkdir(parents=True)

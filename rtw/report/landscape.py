@@ -48,14 +48,15 @@ def landscape_runs(data_dir: str | Path, base: str = "quick") -> pd.DataFrame:
                 if len(g):
                     frames.append(g.assign(weights=[w] * len(g), source=f"{base}/nav/{method}"))
     for path in sorted(LANDSCAPE_DIR.glob("nav_landscape_*.toml")):
-        if not (root / path.stem).exists():
+        result_set = f"{LANDSCAPE_DIR.name}/{path.stem}"  # data/landscape/<name>, as the profiles are grouped
+        if not (root / result_set).exists():
             continue
-        fin = results.final_table(root, path.stem)
+        fin = results.final_table(root, result_set)
         if fin.empty:
             continue
         w = tuple(float(v) for v in tomllib.loads(path.read_text())["nav"]["fixed_weights"])
         g = fin[(fin["task"] == "nav") & (fin["method"] == "er")]
-        frames.append(g.assign(weights=[w] * len(g), source=f"{path.stem}/nav/er"))
+        frames.append(g.assign(weights=[w] * len(g), source=f"{result_set}/nav/er"))
     if not frames:
         return pd.DataFrame(columns=["weights", "source", "seed", *METRICS])
     return pd.concat(frames, ignore_index=True)[["weights", "source", "seed", *METRICS]]

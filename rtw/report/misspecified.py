@@ -1,7 +1,7 @@
 """A wrong expert on navigation (docs/decisions.md, "Navigation baselines and open questions"): ER and RTW with
 the same mis-specified safety term.
 
-Reads ``data/nav_misspecified/nav/{er,rtw}/`` (profile ``rtw/profiles/misspecified/nav_misspecified.toml``)
+Reads ``data/misspecified/nav_misspecified/nav/{er,rtw}/`` (profile ``rtw/profiles/misspecified/nav_misspecified.toml``)
 beside the base profile's ER and RTW with the correct terms: final success with 95 % CIs, RTW minus ER
 on the shared seeds, and RTW's weight on the wrong term over training.
 """
@@ -18,7 +18,8 @@ from rtw.analysis import results
 from rtw.analysis.results import diff_ci, mean_ci
 from rtw.report.format import pct_ci
 
-PROFILE = "nav_misspecified"
+PROFILE = "misspecified/nav_misspecified"
+"""The result set of the wrong expert: ``data/misspecified/nav_misspecified/`` (its profile's group and name)."""
 WRONG_TERM = "safety"
 
 

@@ -167,7 +167,7 @@ DATA_README_HEAD = """# `data/`: the committed results that `make figures` reads
 
 Small files only (no checkpoints): one folder per run,
 
-    data/<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
+    data/[<group>/]<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
 
 - `config.json`: the resolved run config (`rtw.runs.config.RunConfig`); `provenance.json`: rtw's version, its git
   commit when rtw ran from a checkout of itself (and whether the tree had uncommitted changes), package versions,
@@ -178,17 +178,17 @@ Small files only (no checkpoints): one folder per run,
   this file. `offroad_proxy/` holds the Table III simulation proxy.
 
 `make figures` shows `data/quick` when it exists, else `data/smoke` (labelled as smoke: those runs take seconds
-and their numbers mean nothing). Two more kinds of result set sit beside them, each named after its profile
-file: `nav_rtw_*`, the teacher ablations (`rtw/profiles/ablations/`, shown in `figures/ablations.md`), and
-`offroad_hard*`, the off-road calibration probes at the env's default difficulty
-(`rtw/profiles/calibration/`).
+and their numbers mean nothing). The other result sets are grouped as their profiles are in `rtw/profiles/`:
+`data/ablations/` (the teacher ablations, shown in `figures/ablations.md`), `data/calibration/` (the off-road
+calibration probes), `data/landscape/` (the navigation weight landscape) and `data/misspecified/` (a wrong
+expert); each set is named after its profile file.
 
 ## Refresh from `runs/`
 
     rtw sweep --profile quick --out runs      # train (resumes; `make sweep`)
     rtw collect --profile quick --out runs --data data   # copy the small files here (`make collect`)
     rtw sweep --profile rtw/profiles/ablations/nav_rtw_updates5.toml --out runs   # an ablation, likewise
-    rtw collect --profile nav_rtw_updates5 --out runs --data data
+    rtw collect --profile ablations/nav_rtw_updates5 --out runs --data data
     python -c "import rtw.report as r; r.write_data_readme('data')"   # rewrite this file's table
     make figures
 

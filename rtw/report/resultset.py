@@ -79,13 +79,15 @@ def provenance_text(prov: pd.DataFrame) -> str:
 def folders_label(root: str | Path, folders: list[Path]) -> str:
     """One line naming the run folders a table or figure was drawn from, as :meth:`ResultSet.label` does
     for a whole result set: each result set with the task and methods used, the seeds, commit(s), dates
-    (from the folders' ``provenance.json``). ``folders`` are ``<root>/<profile>/<task>/<method>/seed<k>``."""
+    (from the folders' ``provenance.json``). ``folders`` are ``<root>/<result set>/<task>/<method>/seed<k>``, the
+    result set a profile's folder, inside its group's for a grouped profile (``landscape/nav_landscape_c0_p0_s1``)."""
     root = Path(root)
     used: dict[str, dict[str, set[str]]] = {}
     seeds: set[int] = set()
     prov_rows = []
     for folder in folders:
-        profile, task, method, seed = Path(folder).relative_to(root).parts[-4:]
+        *where, task, method, seed = Path(folder).relative_to(root).parts
+        profile = "/".join(where)
         used.setdefault(profile, {}).setdefault(task, set()).add(method)
         seeds.add(int(seed.removeprefix("seed")))
         path = Path(folder) / "provenance.json"
@@ -133,7 +135,7 @@ def predates_fix(folder: str | Path) -> bool:
 def bootstrap_footer(root: str | Path, folders: Iterable[Path]) -> str:
     """The label of tables that show RTW runs trained before the teacher's bootstrap fix, or ``""``.
 
-    ``folders``: the run folders a table draws from (``<root>/<profile>/<task>/<method>/seed<k>``); its
+    ``folders``: the run folders a table draws from (``<root>/<result set>/<task>/<method>/seed<k>``); its
     RTW runs are those with method ``rtw`` (Table III's proxy rows are students of the off-road ones)."""
     root = Path(root)
     rtw_runs = sorted(
@@ -146,7 +148,7 @@ def bootstrap_footer(root: str | Path, folders: Iterable[Path]) -> str:
     if n_before == 0:
         return ""
     sets = ", ".join(
-        sorted({f"data/{f.relative_to(root).parts[0]}" for f, b in zip(rtw_runs, before, strict=True) if b})
+        sorted({f"data/{'/'.join(f.relative_to(root).parts[:-3])}" for f, b in zip(rtw_runs, before, strict=True) if b})
     )
     count = f"all {len(rtw_runs)}" if n_before == len(rtw_runs) else f"{n_before} of {len(rtw_runs)}"
     return (
@@ -156,14 +158,26 @@ def bootstrap_footer(root: str | Path, folders: Iterable[Path]) -> str:
 
 
 def profiles_in(data_dir: str | Path) -> list[str]:
-    """Profile folders under ``data_dir`` that hold at least one run, in :data:`PREFERRED_PROFILES` order."""
+    """Result sets under ``data_dir`` that hold at least one run, in :data:`PREFERRED_PROFILES` order, then by
+    profile name: a profile's folder (``quick``), or one inside a group folder as ``rtw/profiles/`` groups
+    them (``ablations/nav_rtw_lag0``)."""
     root = Path(data_dir)
     if not root.is_dir():
         return []
-    found = [  # "_inflight": runs parked between machines (rtw.sweep.parking), not results
-        p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_") and any(p.glob("*/*/seed*/*.json"))
-    ]
-    return [p for p in PREFERRED_PROFILES if p in found] + sorted(set(found) - set(PREFERRED_PROFILES))
+
+    def holds_runs(p: Path) -> bool:
+        return any(p.glob("*/*/seed*/*.json"))
+
+    found = []
+    for p in sorted(root.iterdir()):
+        if not p.is_dir() or p.name.startswith("_"):  # "_inflight": runs parked between machines, not results
+            continue
+        if holds_runs(p):
+            found.append(p.name)
+        else:
+            found += [f"{p.name}/{q.name}" for q in sorted(p.iterdir()) if q.is_dir() and holds_runs(q)]
+    rest = sorted(set(found) - set(PREFERRED_PROFILES), key=lambda n: (n.rsplit("/", 1)[-1], n))
+    return [p for p in PREFERRED_PROFILES if p in found] + rest
 
 
 def select_profile(data_dir: str | Path, profile: str | None = None) -> str:

@@ -312,10 +312,11 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
 
     rows, seeds_of_task = [], {}
     for path in sorted(ABLATION_DIR.glob("*.toml")):
-        final = results.final_table(root, path.stem) if (root / path.stem).exists() else pd.DataFrame()
+        prof = profiles.load_profile(path)  # its results: data/ablations/<name>
+        exists = (root / prof.result_set).exists()
+        final = results.final_table(root, prof.result_set) if exists else pd.DataFrame()
         if final.empty:
             continue
-        prof = profiles.load_profile(path)
         for (task, method), g in final.groupby(["task", "method"]):
             g = g.sort_values("seed")
             seeds = g["seed"].tolist()
@@ -325,7 +326,7 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
             change = ", ".join(f"{k} = {v}" for k, v in mine.items() if v != theirs[k])
             b = base_runs(task, method, seeds)["success_rate"].to_numpy(float)
             diff = diff_ci(g["success_rate"].to_numpy(float), b) if len(b) else None
-            rows.append(row(path.stem, path.stem, change, task, method, g, diff))
+            rows.append(row(path.stem, prof.result_set, change, task, method, g, diff))
     if not rows:
         return pd.DataFrame()
     refs = [

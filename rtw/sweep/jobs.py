@@ -20,7 +20,7 @@ from rtw.train.loop import train
 def config_change(profile: Profile, job: Job, out: str | Path) -> str | None:
     """How the config saved in a training job's run folder differs from the profile's (``"a.b 1 -> 2,
     ..."``), or ``None`` when it does not (or there is no saved config, or the job trains nothing)."""
-    path = job.folder(Path(out), profile.name) / "config.json"
+    path = job.folder(Path(out), profile.result_set) / "config.json"
     if job.kind != "train" or not path.exists():
         return None
     differing = config_diff(read_json(path), profile.saved_config(job.task, job.method, job.seed))
@@ -60,7 +60,7 @@ def run_job(
     if job.kind != "proxy":
         profile.run_config(job.task, job.method if job.kind == "train" else "er", job.seed)
     profile.check_env(job.task)
-    folder = job.folder(Path(out), profile.name)
+    folder = job.folder(Path(out), profile.result_set)
     if job.kind == "proxy" and not (folder / "eval.json").exists():
         _proxy_student(profile, job, Path(out))
     if extend and job.kind != "train":
@@ -114,9 +114,9 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
 def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:
     """The run folder of the off-road student that proxy ``job`` drives; ``ValueError`` if it is not done."""
     source = Job("offroad", job.method, job.seed)
-    if job_state(source, out, profile.name) != "done":
+    if job_state(source, out, profile.result_set) != "done":
         raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
-    return source.folder(out, profile.name)
+    return source.folder(out, profile.result_set)
 
 
 def _run_job_safely(profile_name: str, job: Job, out: str) -> dict[str, Any]:

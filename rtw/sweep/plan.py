@@ -17,7 +17,7 @@ from rtw.sweep.profiles import Job, Profile, load_profile, profile_names, valida
 def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
     """``jobs`` without those whose results ``data`` holds, nor the proxies of students committed without
     their checkpoints (a proxy drives its student's checkpoint in ``out``); says what it left out."""
-    committed = [j for j in jobs if (j.folder(data, profile.name) / "eval.json").exists()]
+    committed = [j for j in jobs if (j.folder(data, profile.result_set) / "eval.json").exists()]
     if committed:
         echo(f"sweep {profile.name}: leaving out {len(committed)} runs committed in {data}/")
     jobs = [j for j in jobs if j not in committed]
@@ -26,7 +26,7 @@ def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, 
         for j in jobs
         if j.kind == "proxy"
         and (src := Job("offroad", j.method, j.seed)) not in jobs
-        and job_state(src, out, profile.name) != "done"
+        and job_state(src, out, profile.result_set) != "done"
     ]
     if orphans:
         echo(
@@ -94,17 +94,18 @@ def plan_sweep(
     plans: list[SweepPlan] = []
     for name, profile, jobs in selected:
         if data is not None:
-            picked, stale = unpark(out, profile.name, data, profile.saved_config, lambda f: lock_is_held(f / "lock"))
+            running = lambda f: lock_is_held(f / "lock")  # noqa: E731
+            picked, stale = unpark(out, profile.result_set, data, profile.saved_config, running)
             if picked:
                 echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
             for folder in stale:
                 echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
-        todo = [j for j in jobs if job_state(j, out, profile.name) != "done"]
+        todo = [j for j in jobs if job_state(j, out, profile.result_set) != "done"]
         changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
         if changed:  # finished under another config: skipping them would pass old results off as the new config's
             job, change = changed[0]
             more = f" (and {len(changed) - 1} more runs)" if len(changed) > 1 else ""
-            raise _refuse_changed(job.folder(out, profile.name), change + more)
+            raise _refuse_changed(job.folder(out, profile.result_set), change + more)
         plans.append(SweepPlan(name, profile, jobs, todo))
     return plans
 
@@ -115,14 +116,14 @@ def status(profile_name: str, out: str | Path = "runs", data: str | Path | None 
     ``parked-stale``: with another config, so a sweep will not resume it), else ``committed`` if its
     result is in ``<data>/<profile>/`` (a sweep into ``out`` trains it again)."""
     profile = load_profile(profile_name)
-    waiting = parked(profile.name, data, profile.saved_config) if data is not None else {}
+    waiting = parked(profile.result_set, data, profile.saved_config) if data is not None else {}
     rows = []
     for j in profile.jobs():
-        state = job_state(j, Path(out), profile.name)
+        state = job_state(j, Path(out), profile.result_set)
         if state == "missing" and data is not None:
             if (j.task, j.method, j.seed) in waiting:
                 state = "parked" if waiting[(j.task, j.method, j.seed)] else "parked-stale"
-            elif (j.folder(Path(data), profile.name) / "eval.json").exists():
+            elif (j.folder(Path(data), profile.result_set) / "eval.json").exists():
                 state = "committed"
         rows.append((j, state))
     return rows

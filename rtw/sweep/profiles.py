@@ -25,6 +25,9 @@ if TYPE_CHECKING:
 
 PROFILE_DIR = Path(__file__).resolve().parent.parent / "profiles"
 PROFILES = tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
+GROUPS = tuple(sorted(d.name for d in PROFILE_DIR.iterdir() if d.is_dir() and any(d.glob("*.toml"))))
+"""The folders of ``rtw/profiles/`` (``ablations``, ``calibration``, ...): the results of a profile in one of
+them live in ``<out>/<group>/<name>/`` and ``data/<group>/<name>/`` (:func:`result_set_of`)."""
 TOP_KEYS = ("extends", "sweep", "proxy", *sorted(TASKS))
 """What a profile file may hold at its top level: ``extends``, the ``[sweep]`` and ``[proxy]`` tables and
 one table per task."""
@@ -65,10 +68,13 @@ class Profile:
 
     :param data: the TOML content.
     :param name: the profile's name (the file stem).
+    :param result_set: the folder of its runs under ``<out>/`` and ``data/`` (default: ``name``;
+        ``<group>/<name>`` for a built-in profile of a group, :func:`result_set_of`).
     """
 
-    def __init__(self, data: dict[str, Any], name: str) -> None:
+    def __init__(self, data: dict[str, Any], name: str, result_set: str | None = None) -> None:
         self.name = name
+        self.result_set = result_set or name
         self.data = data
         sweep = data.get("sweep")
         if not isinstance(sweep, dict):
@@ -172,8 +178,21 @@ class Profile:
         return out
 
 
+def result_set_of(path: Path) -> str:
+    """The folder of a profile file's runs: ``<group>/<stem>`` for a file of a group of ``rtw/profiles/``
+    (``ablations/nav_rtw_lag0``), else its stem (``quick``, or a file of the user's own)."""
+    path = Path(path).resolve()
+    if path.parent.parent == PROFILE_DIR.resolve() and path.parent.name in GROUPS:
+        return f"{path.parent.name}/{path.stem}"
+    return path.stem
+
+
 def _profile_path(name_or_path: str | Path, relative_to: Path | None = None) -> Path:
     path = Path(name_or_path)
+    if path.suffix != ".toml" and (PROFILE_DIR / f"{name_or_path}.toml").parent.name in GROUPS:
+        path = PROFILE_DIR / f"{name_or_path}.toml"  # a grouped built-in by its result set, "ablations/nav_rtw_lag0"
+        if path.exists():
+            return path
     if path.suffix != ".toml":
         if str(name_or_path) not in PROFILES:
             raise ValueError(f"unknown profile {str(name_or_path)!r}; built-in profiles are {PROFILES}")
@@ -222,7 +241,7 @@ def load_profile(name_or_path: str | Path) -> Profile:
     ``rtw/profiles/ablations/`` are written this way.
     """
     path = _profile_path(name_or_path)
-    return Profile(_read_profile(path), path.stem)
+    return Profile(_read_profile(path), path.stem, result_set_of(path))
 
 
 # --- checks before anything is written ------------------------------------------------------------

@@ -87,10 +87,10 @@ def run_sweep(
                 continue
             where = f"{plan.profile.name}/" if tag else ""
             in_flight = [
-                (f"{where}{j.task}/{j.method}/seed{j.seed}", j.folder(out, plan.profile.name)) for j in plan.todo
+                (f"{where}{j.task}/{j.method}/seed{j.seed}", j.folder(out, plan.profile.result_set)) for j in plan.todo
             ]
             monitor = stack.enter_context(
-                SweepMonitor(in_flight, out / plan.profile.name / LOG_NAME, echo, progress_every_s, lock_is_held)
+                SweepMonitor(in_flight, out / plan.profile.result_set / LOG_NAME, echo, progress_every_s, lock_is_held)
             )
 
             def echo_and_log(line: str, monitor: SweepMonitor = monitor) -> None:
