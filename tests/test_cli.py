@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 
 from rtw import cli
+from rtw.cli import commands as cli_commands
+from rtw.cli import parser as cli_parser
 from rtw.sweep.jobs import _job_summary, job_state, run_job
 from rtw.sweep.profiles import CONTROLLER_METHODS, Job
 from rtw.sweep.runner import sweep
@@ -33,14 +35,14 @@ def run(argv: list[str], capsys) -> tuple[int, str, str]:
 
 
 def subcommands():
-    parser = cli._parser()
+    parser = cli_parser.build_parser()
     (action,) = [a for a in parser._actions if a.dest == "command"]
     return parser, action.choices
 
 
 def test_every_option_has_help_and_shows_its_default():
     parser, commands = subcommands()
-    formatter = cli._Formatter("rtw")
+    formatter = cli_parser.Formatter("rtw")
     assert "RTW_PROFILE" in parser.format_help()
     for name, sub in commands.items():
         options = [a for a in sub._actions if a.option_strings and a.dest != "help"]
@@ -52,7 +54,7 @@ def test_every_option_has_help_and_shows_its_default():
         if any(a.dest == "profile" for a in options):
             assert "RTW_PROFILE" in sub.format_help(), name
     train_help = " ".join(commands["train"].format_help().split())
-    assert f"(default: {cli.DEFAULT_PROFILE})" in train_help and "(default: runs)" in train_help
+    assert f"(default: {cli_parser.DEFAULT_PROFILE})" in train_help and "(default: runs)" in train_help
 
 
 def test_help_runs_as_a_command():
@@ -167,7 +169,7 @@ def test_a_bad_env_override_is_refused_before_any_folder_is_made(tmp_path, capsy
 def test_summaries_are_strict_json_with_null_for_undefined(tmp_path, capsys):
     summary = _job_summary(Job("tiny", "er", 0), {"summary": {"success_rate": 0.0, "time_s": float("nan")}}, 1.0)
     assert summary["time_s"] is None
-    cli._print_json({"a": float("nan"), "b": [float("inf"), 1.5], "c": {"d": float("-inf")}})
+    cli_commands.print_json({"a": float("nan"), "b": [float("inf"), 1.5], "c": {"d": float("-inf")}})
     assert strict_json(capsys.readouterr().out) == {"a": None, "b": [None, 1.5], "c": {"d": None}}
     # a real run whose students never reach the goal: no traversal time
     code, out, _ = run(

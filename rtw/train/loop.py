@@ -155,6 +155,76 @@ class WeightCallback(BaseCallback):
             self.on_iteration_end(row)
 
 
+class _StopEarly(Exception):
+    """Raised by :class:`_IterationHooks` after ``stop_after_iterations`` (a simulated kill in tests)."""
+
+
+class _IterationHooks:
+    """What a run does at each iteration boundary (:meth:`start`) and end (:meth:`end`).
+
+    At a boundary it keeps the state serialised (a checkpoint's bytes, :attr:`last`): a stop requested
+    mid-iteration writes it, so that the run resumes exactly from that boundary. The state is taken at the
+    first boundary and, once an iteration took ``SNAPSHOT_MIN_S`` or more, at every one (~1 % of the time);
+    iterations shorter than that are not interrupted (``interrupt.hold``): the stop waits for their end.
+    At the end of an iteration it stamps the row with wall and CPU time, evaluates when due, and writes
+    ``progress.csv``.
+    """
+
+    def __init__(
+        self,
+        run: Run,
+        model: PPO,
+        source: WeightSource,
+        env: VecEnv,
+        weighting: RewardWeighting,
+        raw: VecEnv,
+        bar: Any,
+        stop_after_iterations: int | None,
+    ) -> None:
+        self.run, self.model, self.source, self.env, self.weighting, self.raw = run, model, source, env, weighting, raw
+        self.bar, self.stop_after = bar, stop_after_iterations
+        self.evaluator = periodic_evaluator(run.cfg)
+        self.started_at = len(run.rows)
+        self.t_start, self.cpu_start = time.perf_counter(), time.process_time()
+        self.wall_offset = run.rows[-1]["wall_s"] if run.rows else 0.0
+        self.cpu_offset = run.rows[-1].get("cpu_s", 0.0) if run.rows else 0.0
+        self.last: dict[str, Any] = {}
+        self.at, self.longest = 0.0, 0.0
+
+    def start(self) -> None:
+        cfg, it, now = self.run.cfg, self.source.iteration, time.perf_counter()
+        if it > self.started_at:
+            self.longest = max(self.longest, now - self.at)
+        self.at = now
+        due = it > self.started_at and it % cfg.checkpoint_every == 0
+        stopping = interrupt.requested() is not None
+        if due or stopping or it == self.started_at or self.longest >= SNAPSHOT_MIN_S:
+            data = checkpoint_bytes(
+                self.model, self.source, self.env, self.weighting, self.raw, self.run.rows, cfg.student
+            )
+            self.last.update(data=data, iterations=it, timesteps=self.model.num_timesteps, written=False)
+            if due:
+                atomic_write_bytes(self.run.checkpoint_path, data)
+                self.last["written"] = True
+        interrupt.hold(self.last.get("iterations") != it)  # no snapshot of this boundary: stop at the next one
+        if self.stop_after is not None and it - self.started_at >= self.stop_after:
+            raise _StopEarly
+        interrupt.check()
+
+    def end(self, row: dict[str, Any]) -> None:
+        cfg = self.run.cfg
+        row["wall_s"] = self.wall_offset + time.perf_counter() - self.t_start
+        row["cpu_s"] = self.cpu_offset + time.process_time() - self.cpu_start  # this process's CPU time
+        if self.evaluator is not None and self.evaluator.due(row["iteration"], cfg.n_iterations):
+            row.update(self.evaluator(self.model, self.env))
+        self.run.rows.append(row)
+        atomic_write_text(self.run.dir / "progress.csv", pd.DataFrame(self.run.rows).to_csv(index=False))
+        if self.bar is not None:
+            w = " ".join(f"{row[f'w_{n}']:.2f}" for n in self.weighting.spec.auxiliary)
+            self.bar.set_postfix_str(f"succ={row['success_rate']:.2f} w=[{w}]")
+            self.bar.update(1)
+
+
 # --- the run ---------------------------------------------------------------------------------------
 class Run:
     """One training run in its folder: build, train with checkpoints, resume, final evaluation.
@@ -197,90 +267,29 @@ class Run:
         th.set_num_threads(cfg.torch_threads)
         envs.task_config(cfg.task, **cfg.env)  # bad env overrides: refused before the folder is made
         self.dir.mkdir(parents=True, exist_ok=True)
-        config_path = self.dir / "config.json"
         if resume:
             self.check_config()
-        write_json(config_path, cfg.to_dict())
+        write_json(self.dir / "config.json", cfg.to_dict())
         env, weighting, raw = make_student_env(cfg)
-        spec = weighting.spec
-        source = make_weight_source(cfg, spec)
-        checkpoint = None
-        if resume and self.checkpoint_path.exists():
-            checkpoint = load_checkpoint(self.checkpoint_path)
-        if checkpoint is None:
-            write_json(self.dir / "provenance.json", provenance(cfg))
-            model = make_student(cfg, env)
-            self.rows = []
-        else:
-            # envs that can restore their state (the NumPy tasks) continue their episodes step for step;
-            # the others (PyBullet) are reset: their in-progress episodes restart on resume
-            restorable = checkpoint["env"] is not None and hasattr(raw, "load_state_dict")
-            model = PPO.load(io.BytesIO(checkpoint["student"]), env=env, device="cpu", force_reset=not restorable)
-            source.load_state_dict(checkpoint["source"])
-            self.rows = checkpoint["rows"]
-            restore(env, weighting, raw, checkpoint)
+        source = make_weight_source(cfg, weighting.spec)
+        model = self._start_or_resume(resume, env, weighting, raw, source)
         model.set_logger(configure(str(self.dir / "tb"), ["tensorboard"]))
-        evaluator = periodic_evaluator(cfg)
         bar = None
         if self.progress_bar:
             from tqdm.auto import tqdm
 
             bar = tqdm(total=cfg.n_iterations, initial=len(self.rows), desc=f"{cfg.task}/{cfg.method}/s{cfg.seed}")
-        started_at = len(self.rows)
-        t_start, cpu_start = time.perf_counter(), time.process_time()
-        wall_offset = self.rows[-1]["wall_s"] if self.rows else 0.0
-        cpu_offset = self.rows[-1].get("cpu_s", 0.0) if self.rows else 0.0
-
-        class _Stop(Exception):
-            pass
-
-        # the state at the latest iteration boundary, serialised (a checkpoint's bytes): a stop requested
-        # mid-iteration writes it, so that the run resumes exactly from that boundary. Taken at the first
-        # boundary and, once an iteration took SNAPSHOT_MIN_S or more, at every one (~1 % of the time);
-        # iterations shorter than that are not interrupted (interrupt.hold): the stop waits for their end
-        last: dict[str, Any] = {}
-        clock = {"at": 0.0, "longest": 0.0}
-
-        def iteration_start() -> None:
-            it = source.iteration
-            now = time.perf_counter()
-            if it > started_at:
-                clock["longest"] = max(clock["longest"], now - clock["at"])
-            clock["at"] = now
-            due = it > started_at and it % cfg.checkpoint_every == 0
-            stopping = interrupt.requested() is not None
-            if due or stopping or it == started_at or clock["longest"] >= SNAPSHOT_MIN_S:
-                data = checkpoint_bytes(model, source, env, weighting, raw, self.rows, cfg.student)
-                last.update(data=data, iterations=it, timesteps=model.num_timesteps, written=False)
-                if due:
-                    atomic_write_bytes(self.checkpoint_path, data)
-                    last["written"] = True
-            interrupt.hold(last.get("iterations") != it)  # no snapshot of this boundary: stop at the next one
-            if stop_after_iterations is not None and it - started_at >= stop_after_iterations:
-                raise _Stop
-            interrupt.check()
-
-        def iteration_end(row: dict[str, Any]) -> None:
-            row["wall_s"] = wall_offset + time.perf_counter() - t_start
-            row["cpu_s"] = cpu_offset + time.process_time() - cpu_start  # this process's CPU time
-            if evaluator is not None and evaluator.due(row["iteration"], cfg.n_iterations):
-                row.update(evaluator(model, env))
-            self.rows.append(row)
-            atomic_write_text(self.dir / "progress.csv", pd.DataFrame(self.rows).to_csv(index=False))
-            if bar is not None:
-                w = " ".join(f"{row[f'w_{n}']:.2f}" for n in spec.auxiliary)
-                bar.set_postfix_str(f"succ={row['success_rate']:.2f} w=[{w}]")
-                bar.update(1)
-
-        callback = WeightCallback(source, weighting, iteration_end, iteration_start)
+        hooks = _IterationHooks(self, model, source, env, weighting, raw, bar, stop_after_iterations)
+        callback = WeightCallback(source, weighting, hooks.end, hooks.start)
         remaining = cfg.n_iterations * cfg.iteration_steps - model.num_timesteps
         try:
             if remaining > 0:
                 model.learn(remaining, callback=callback, reset_num_timesteps=False)
-        except _Stop:
+        except _StopEarly:
             env.close()
             return model
         except (interrupt.Interrupted, KeyboardInterrupt) as exc:  # Ctrl-C, SIGTERM, a cancelled Ray task
+            last = hooks.last
             if last and not last["written"]:
                 atomic_write_bytes(self.checkpoint_path, last["data"])
             model.logger.close()  # TensorBoard's events so far
@@ -293,6 +302,24 @@ class Run:
                 bar.close()
         self.save_checkpoint(model, source, env, weighting, raw)
         self.model, self.env = model, env
+        return model
+
+    def _start_or_resume(
+        self, resume: bool, env: VecEnv, weighting: RewardWeighting, raw: VecEnv, source: WeightSource
+    ) -> PPO:
+        """The student, new (provenance written) or restored with everything else from the checkpoint."""
+        checkpoint = load_checkpoint(self.checkpoint_path) if resume and self.checkpoint_path.exists() else None
+        if checkpoint is None:
+            write_json(self.dir / "provenance.json", provenance(self.cfg))
+            self.rows = []
+            return make_student(self.cfg, env)
+        # envs that can restore their state (the NumPy tasks) continue their episodes step for step;
+        # the others (PyBullet) are reset: their in-progress episodes restart on resume
+        restorable = checkpoint["env"] is not None and hasattr(raw, "load_state_dict")
+        model = PPO.load(io.BytesIO(checkpoint["student"]), env=env, device="cpu", force_reset=not restorable)
+        source.load_state_dict(checkpoint["source"])
+        self.rows = checkpoint["rows"]
+        restore(env, weighting, raw, checkpoint)
         return model
 
     def _saved(self, iterations: int | None, timesteps: int | None) -> dict[str, Any]:

@@ -1,11 +1,10 @@
-"""Command line: ``rtw train | sweep | evaluate | status | collect | figures`` (also ``python -m rtw``)."""
+"""The ``rtw`` command line's arguments: every sub-command, its options, their checks and defaults."""
 
 from __future__ import annotations
 
 import argparse
 import math
 import os
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +48,7 @@ def _number_above(minimum: float, or_equal: bool = False):
     return parse
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+class Formatter(argparse.ArgumentDefaultsHelpFormatter):
     """Every option's help ends with its default, except options that have none (required ones, and
     those whose help says what leaving them out means)."""
 
@@ -59,38 +58,53 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
-def _parser() -> argparse.ArgumentParser:
-    from rtw.sweep.profiles import KNOWN_METHODS, PROXY_TASK, known_tasks
+def build_parser() -> argparse.ArgumentParser:
+    """The ``rtw`` command line: one sub-command per :data:`rtw.cli.commands.COMMANDS` entry."""
+    from rtw.sweep.profiles import KNOWN_METHODS, known_tasks
 
     tasks, methods = known_tasks(), KNOWN_METHODS
-    fmt = _Formatter
     p = argparse.ArgumentParser(
         prog="rtw",
         description="Reward Training Wheels: train, sweep, evaluate, plot.",
         epilog=EPILOG % {"profile": DEFAULT_PROFILE},
-        formatter_class=fmt,
+        formatter_class=Formatter,
     )
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_train(sub, tasks, methods)
+    _add_sweep(sub, tasks, methods)
+    _add_evaluate(sub, tasks)
+    _add_status(sub)
+    _add_park(sub)
+    _add_collect(sub)
+    _add_video(sub)
+    _add_figures(sub)
+    return p
 
-    def command(name: str, text: str) -> argparse.ArgumentParser:
-        return sub.add_parser(name, help=text, description=text, formatter_class=fmt)
 
-    def profile_option(parser: argparse.ArgumentParser) -> None:
-        parser.add_argument("--profile", default=DEFAULT_PROFILE, help=PROFILE_HELP)
+def _command(sub: Any, name: str, text: str) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=text, description=text, formatter_class=Formatter)
 
-    def profiles_option(parser: argparse.ArgumentParser) -> None:
-        parser.add_argument(
-            "--profile",
-            nargs="+",
-            default=[DEFAULT_PROFILE],
-            metavar="PROFILE",
-            help=PROFILE_HELP + "; several, or a folder of .toml profiles (e.g. rtw/profiles/landscape), for each",
-        )
 
-    def out_option(parser: argparse.ArgumentParser) -> None:
-        parser.add_argument("--out", default="runs", help="parent folder of run folders (<out>/<profile>/<task>/...)")
+def _profile_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--profile", default=DEFAULT_PROFILE, help=PROFILE_HELP)
 
-    t = command("train", "train one run (resumes a partial run in the same folder); prints its summary as JSON")
+
+def _profiles_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--profile",
+        nargs="+",
+        default=[DEFAULT_PROFILE],
+        metavar="PROFILE",
+        help=PROFILE_HELP + "; several, or a folder of .toml profiles (e.g. rtw/profiles/landscape), for each",
+    )
+
+
+def _out_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="runs", help="parent folder of run folders (<out>/<profile>/<task>/...)")
+
+
+def _add_train(sub: Any, tasks: tuple[str, ...], methods: tuple[str, ...]) -> None:
+    t = _command(sub, "train", "train one run (resumes a partial run in the same folder); prints its summary as JSON")
     t.add_argument(
         "--task",
         required=True,
@@ -104,8 +118,8 @@ def _parser() -> argparse.ArgumentParser:
         help="the method, required (mppi and heuristic: controllers that do not learn)",
     )
     t.add_argument("--seed", type=_int_at_least(0), default=0, help="seed of the run (>= 0)")
-    profile_option(t)
-    out_option(t)
+    _profile_option(t)
+    _out_option(t)
     t.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     t.add_argument(
         "--extend",
@@ -114,9 +128,11 @@ def _parser() -> argparse.ArgumentParser:
         "without it, a run folder trained under another config is refused",
     )
 
-    s = command("sweep", "every task x method x seed of a profile, skipping finished runs, resuming partial ones")
-    profiles_option(s)
-    out_option(s)
+
+def _add_sweep(sub: Any, tasks: tuple[str, ...], methods: tuple[str, ...]) -> None:
+    s = _command(sub, "sweep", "every task x method x seed of a profile, skipping finished runs, resuming partial ones")
+    _profiles_option(s)
+    _out_option(s)
     s.add_argument(
         "--workers", type=_int_at_least(1), default=2, help="parallel runs (one per core; a local Ray cluster's CPUs)"
     )
@@ -161,7 +177,12 @@ def _parser() -> argparse.ArgumentParser:
         "<out>/<profile>/sweep.log; 0 turns it off",
     )
 
-    e = command(
+
+def _add_evaluate(sub: Any, tasks: tuple[str, ...]) -> None:
+    from rtw.sweep.profiles import PROXY_TASK
+
+    e = _command(
+        sub,
         "evaluate",
         "evaluate a trained student on the held-out set or on your occupancy grids; prints its summary as JSON",
     )
@@ -193,30 +214,42 @@ def _parser() -> argparse.ArgumentParser:
         help="also write the summary and every episode to this JSON file (default: print the summary only)",
     )
 
-    st = command("status", "what is done, running, partial, parked, committed or missing in the sweep of a profile")
-    profiles_option(st)
-    out_option(st)
+
+def _add_status(sub: Any) -> None:
+    st = _command(
+        sub, "status", "what is done, running, partial, parked, committed or missing in the sweep of a profile"
+    )
+    _profiles_option(st)
+    _out_option(st)
     st.add_argument(
         "--data",
         help="committed results and parked runs (<data>/_inflight) to count too (default: data, where that folder "
         "exists)",
     )
 
-    pk = command(
+
+def _add_park(sub: Any) -> None:
+    pk = _command(
+        sub,
         "park",
         "copy a profile's unfinished runs (checkpoints included) to <data>/_inflight to commit, so that a sweep on "
         "another machine resumes them; drops parked runs since collected",
     )
-    profiles_option(pk)
-    out_option(pk)
+    _profiles_option(pk)
+    _out_option(pk)
     pk.add_argument("--data", default="data", help="folder of committed results (written: <data>/_inflight/...)")
 
-    c = command("collect", "copy the small result files of a profile's run folders into data/")
-    profiles_option(c)
-    out_option(c)
+
+def _add_collect(sub: Any) -> None:
+    c = _command(sub, "collect", "copy the small result files of a profile's run folders into data/")
+    _profiles_option(c)
+    _out_option(c)
     c.add_argument("--data", default="data", help="folder of committed results (written: <data>/<profile>/...)")
 
-    v = command(
+
+def _add_video(sub: Any) -> None:
+    v = _command(
+        sub,
         "video",
         "watch a policy: one episode of a student or of MPPI as a GIF (navigation from above with the lidar, "
         "off-road from a chase camera); prints what it wrote as JSON",
@@ -256,17 +289,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     v.add_argument("--seed", type=_int_at_least(0), default=0, help="sampling seed of mppi")
 
-    f = command("figures", "regenerate every table and figure from data/ (no training)")
+
+def _add_figures(sub: Any) -> None:
+    f = _command(sub, "figures", "regenerate every table and figure from data/ (no training)")
     f.add_argument("--data", default="data", help="folder of committed results to read")
     f.add_argument("--figures", default="figures", help="folder the tables and plots are written to")
-    return p
-
-
-def _print_json(obj: Any, indent: int | None = None) -> None:
-    """Print ``obj`` as strict JSON: NaN and infinities (undefined values) become ``null``."""
-    from rtw.runs.files import strict_json
-
-    print(strict_json(obj, indent=indent))
 
 
 def _folder_option(option: str, path: str) -> None:
@@ -288,7 +315,7 @@ def _file_option(option: str, path: str) -> None:
         raise ValueError(f"{option} {path}: its folder {p.parent} {what}")
 
 
-def _check_outputs(args: argparse.Namespace) -> None:
+def check_outputs(args: argparse.Namespace) -> None:
     """Refuse the output paths that could not be written, before anything is trained or evaluated."""
     if args.command in ("train", "sweep", "status", "park", "collect"):  # --out: the parent of run folders
         _folder_option("--out", args.out)
@@ -298,173 +325,3 @@ def _check_outputs(args: argparse.Namespace) -> None:
         _folder_option("--figures", args.figures)
     if getattr(args, "json_out", None) is not None:
         _file_option("--json-out", args.json_out)
-
-
-STOPPABLE = ("train", "sweep", "evaluate")
-"""The commands that Ctrl-C (SIGINT) and SIGTERM stop at a clean point, in one line, with a last
-checkpoint (:mod:`rtw.runs.interrupt`); a second signal exits at once. Others stop as Python does."""
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    from rtw.runs import interrupt
-
-    try:
-        _check_outputs(args)
-        if args.command not in STOPPABLE:
-            return _dispatch(args)
-        with interrupt.graceful(f"rtw {args.command}"):
-            return _dispatch(args)
-    except interrupt.Interrupted as exc:  # one line; 130 for SIGINT, 143 for SIGTERM
-        line = exc.message if exc.message.startswith(("rtw ", "sweep ")) else f"rtw {args.command}: {exc.message}"
-        print(line, file=sys.stderr)
-        return exc.exit_code
-    except (ValueError, FileNotFoundError, KeyError) as exc:
-        print(f"rtw {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-
-
-def _dispatch(args: argparse.Namespace) -> int:
-    from rtw.sweep import jobs, plan, profiles, runner
-
-    if args.command == "train":
-        from rtw.runs import interrupt
-
-        job = profiles.Job(args.task, args.method, args.seed)
-        try:
-            summary = jobs.run_job(args.profile, job, args.out, progress_bar=not args.no_progress, extend=args.extend)
-        except interrupt.Interrupted as exc:
-            run = jobs.interrupted_line(f"{job.task}/{job.method}/seed{job.seed}", exc.checkpoint)
-            saved = "" if exc.checkpoint is None else f", checkpoint {exc.checkpoint['path']}"
-            raise interrupt.Interrupted(
-                exc.signum,
-                f"rtw train: stopped by {interrupt.signal_name(exc.signum)}: {run}{saved}; "
-                "rerun the same command to resume",
-            ) from None
-        _print_json(summary)
-        return 0
-    if args.command == "sweep":
-        chosen = {n: profiles.load_profile(n) for n in profiles.profile_names(args.profile)}
-        picked = {
-            n: [
-                j
-                for j in profile.jobs()
-                if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
-            ]
-            for n, profile in chosen.items()
-        }
-        if not any(picked.values()):
-            every = [j for profile in chosen.values() for j in profile.jobs()]
-            which = ", ".join(repr(p.name) for p in chosen.values())
-            raise ValueError(
-                f"no run of profile {which} matches --tasks {' '.join(args.tasks or ['(any)'])} "
-                f"--methods {' '.join(args.methods or ['(any)'])}; its tasks are "
-                f"{', '.join(dict.fromkeys(j.task for j in every))} and its methods "
-                f"{', '.join(dict.fromkeys(j.method for j in every))}"
-            )
-        from tqdm.auto import tqdm
-
-        plans = plan.plan_sweep(
-            list(chosen),
-            args.out,
-            only=list(dict.fromkeys(j for jobs in picked.values() for j in jobs)),
-            data=args.data,
-            skip_committed=args.skip_committed,
-        )
-        desc = f"sweep {plans[0].profile.name}" if len(plans) == 1 else f"sweep of {len(plans)} profiles"
-        with tqdm(total=sum(len(p.todo) for p in plans), desc=desc, unit="run") as bar:
-
-            def echo(line: str) -> None:
-                bar.write(line)
-                if line.startswith(("done ", "FAILED ")):
-                    bar.update(1)
-
-            results = runner.run_sweep(plans, args.out, args.workers, args.backend, echo, args.progress_every)
-        return 1 if any("error" in r for r in results) else 0
-    if args.command == "status":
-        data = args.data
-        if data is None:
-            data = "data" if Path("data").is_dir() else None
-        elif not Path(data).is_dir():
-            raise FileNotFoundError(f"--data {data}: no such folder (the committed results to count)")
-        names = profiles.profile_names(args.profile)
-        counts: dict[str, int] = {}
-        for name in names:
-            prefix = f"{profiles.load_profile(name).name}: " if len(names) > 1 else ""
-            for job, state in plan.status(name, args.out, data):
-                counts[state] = counts.get(state, 0) + 1
-                print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}")
-        print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
-        legend = {
-            "committed": f"committed: its result is in {data}/ (a sweep into {args.out}/ trains it again)",
-            "parked": "parked: the next rtw sweep resumes it from its checkpoint",
-            "parked-stale": "parked-stale: parked under another config; a sweep will not resume it",
-        }
-        for state, text in legend.items():
-            if state in counts:
-                print(text)
-        return 0
-    if args.command == "park":
-        from rtw.sweep.parking import park
-
-        for name in profiles.profile_names(args.profile):
-            profile = profiles.load_profile(name)
-            parked, removed, skipped = park(args.out, profile.result_set, args.data, profile.saved_config)
-            print(
-                f"parked {len(parked)} unfinished runs in {args.data}/_inflight/{profile.result_set} "
-                "(commit that folder); "
-                f"removed {len(removed)} since collected"
-            )
-            for folder in skipped:
-                print(f"not parked: {folder} was trained with another config than profile {profile.name!r}'s")
-        return 0
-    if args.command == "evaluate":
-        from rtw.evaluation.student import evaluate_run, evaluate_trained
-
-        path = Path(args.run)
-        if path.is_dir() and (path / "checkpoint.pt").exists() and args.instances is None and args.grids is None:
-            result = evaluate_run(path)
-        else:
-            result = evaluate_trained(path, args.task, args.instances, args.grids, args.cell_size, args.transpose)
-        if args.json_out:
-            from rtw.runs.files import write_json
-
-            write_json(Path(args.json_out), result)
-        _print_json(result["summary"], indent=2)
-        return 0
-    if args.command == "collect":
-        from rtw.report import write_data_readme
-        from rtw.sweep.collect import collect
-
-        written = []
-        for name in profiles.profile_names(args.profile):
-            written += collect(args.out, profiles.load_profile(name).result_set, args.data)
-        write_data_readme(args.data)
-        print(f"collected {len(written)} files into {args.data}/")
-        return 0
-    if args.command == "video":
-        from rtw.evaluation.video import make_video
-
-        made = make_video(
-            args.run,
-            args.out,
-            task=args.task,
-            instance=args.instance,
-            grids=args.grids,
-            cell_size=args.cell_size,
-            transpose=args.transpose,
-            size=args.size,
-            fps=args.fps,
-            every=args.every,
-            max_seconds=args.seconds,
-            seed=args.seed,
-        )
-        _print_json(made, indent=2)
-        return 0
-    if args.command == "figures":
-        from rtw.report import make_all
-
-        made = make_all(args.data, args.figures)
-        print(f"wrote {len(made)} files into {args.figures}/")
-        return 0
-    raise AssertionError(args.command)
