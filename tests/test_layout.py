@@ -16,7 +16,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("rtw", "rtw.checks")),
     ("method", ("rtw.method",)),
     ("envs", ("rtw.envs",)),
-    ("planners", ("rtw.mppi",)),
+    ("mppi", ("rtw.mppi",)),
     ("runs", ("rtw.runs",)),
     ("evaluation", ("rtw.evaluation",)),
     ("train", ("rtw.train",)),
@@ -32,7 +32,7 @@ only. The method knows no task; the tasks know no planner, run or student; a run
 evaluation; evaluation knows no training loop; nothing below the sweep knows a profile."""
 
 MAX_TOP_LEVEL = 5
-"""Modules directly in ``rtw/`` besides its packages (``__init__``, ``__main__``, ``cli``, ...)."""
+"""Modules directly in ``rtw/`` besides its packages (``__init__``, ``__main__``, ``checks``, ``notebooks``)."""
 
 MAX_LINES = 500
 OVERSIZE: dict[str, int] = {}
@@ -145,7 +145,9 @@ def test_no_module_is_too_big(name):
 TORCH_FREE = (
     "rtw.analysis.results",
     "rtw.analysis.teacher_signal",
+    "rtw.analysis.calibration",
     "rtw.runs.config",
+    "rtw.sweep.profiles",
     "rtw.runs.files",
     "rtw.envs",
     "rtw.checks",

@@ -109,6 +109,9 @@ def test_teacher_state_roundtrip_continues_identically():
         ({"reward_lag": 2}, "reward_lag"),
         ({"batch_size": 20, "n_steps": 10}, "batch_size"),
         ({"initial_weight": 1.5}, "initial_weight"),
+        ({"hold_iterations": 0}, "hold_iterations"),
+        ({"hold_reward": "sum"}, "hold_reward"),
+        ({"hold_iterations": 3, "reward_lag": 0}, "reward_lag = 1"),
     ],
 )
 def test_bad_teacher_config(kwargs, match):
@@ -199,3 +202,78 @@ def test_centred_weights_bound_the_teachers_drift_on_a_reward_that_ignores_them(
     paper = np.array([teacher_drift(3, seed=s, decisions=300) for s in range(6)])
     assert np.all(np.abs(centred.mean(0)) < 0.07), centred.mean(0)
     assert paper.mean() > centred.mean() + 0.04, (paper.mean(0), centred.mean(0))
+
+
+@pytest.mark.parametrize("hold_reward", ["level", "change"])
+def test_a_held_decision_keeps_its_weights_and_is_rewarded_after_its_hold(hold_reward):
+    """hold_iterations = 3 (beyond the paper): one decision per 3 iterations, its weights unchanged within
+    the hold; decision d is rewarded at the first iteration after its hold with that iteration's success
+    ("level") or with it minus the success of the hold's own first iteration ("change")."""
+    cfg = TeacherConfig(n_steps=10, reward="success_rate", hold_iterations=3, hold_reward=hold_reward)
+    t = Teacher(3, cfg, seed=0)
+    success = [0.1, 0.2, 0.3, 0.5, 0.6, 0.7, 0.4, 0.4, 0.4, 0.9]
+    weights = []
+    for s in success:
+        weights.append(t.ask())
+        t.tell(stats(succ=s))
+    for block in range(3):
+        held = weights[3 * block : 3 * block + 3]
+        assert all(np.array_equal(held[0], w) for w in held)
+    assert not np.array_equal(weights[0], weights[3]) and not np.array_equal(weights[3], weights[6])
+    buf = t.model.rollout_buffer
+    assert buf.pos == 3  # decisions at iterations 0, 3 and 6 rewarded at 3, 6 and 9
+    expected = [0.5, 0.4, 0.9] if hold_reward == "level" else [0.5 - 0.1, 0.4 - 0.5, 0.9 - 0.4]
+    np.testing.assert_allclose(buf.rewards[:3, 0], expected, rtol=1e-6)
+    assert t.teacher_reward(stats(succ=0.9)) == pytest.approx(0.9)
+
+
+def test_one_iteration_holds_are_the_papers_teacher():
+    """hold_iterations = 1 with the level reward changes nothing: the same weights, step for step."""
+    import torch
+
+    runs = []
+    for cfg in (TeacherConfig(n_steps=3), TeacherConfig(n_steps=3, hold_iterations=1, hold_reward="level")):
+        torch.manual_seed(0)
+        t, ws = Teacher(3, cfg, seed=1), []
+        for i in range(8):
+            ws.append(t.ask())
+            t.tell(stats(succ=0.1 * i))
+        runs.append(np.array(ws))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_teacher_resumes_in_the_middle_of_a_hold():
+    import torch
+
+    cfg = TeacherConfig(n_steps=2, hold_iterations=3, hold_reward="change", reward="success_rate")
+    t = Teacher(3, cfg, seed=0)
+    for i in range(5):  # the second decision's second iteration is told: one iteration of its hold is left
+        t.ask()
+        t.tell(stats(succ=0.1 * i))
+    state = t.state_dict()
+    rng = torch.get_rng_state()
+    a = []
+    for i in range(7):
+        a.append(t.ask())
+        t.tell(stats(succ=0.5 + 0.05 * i))
+    t2 = Teacher(3, cfg, seed=9)
+    t2.load_state_dict(state)
+    torch.set_rng_state(rng)
+    b = []
+    for i in range(7):
+        b.append(t2.ask())
+        t2.tell(stats(succ=0.5 + 0.05 * i))
+    np.testing.assert_allclose(a, b, rtol=1e-6)
+    assert np.array_equal(a[0], b[0])  # the held weights of the interrupted decision, not a new decision
+
+
+def test_a_checkpoint_from_before_holds_loads_and_decides_at_the_next_ask():
+    t = Teacher(3, TeacherConfig(n_steps=3), seed=0)
+    t.ask()
+    t.tell(stats(succ=0.2))
+    state = t.state_dict()
+    for key in ("held", "hold_left", "pending_start_reward"):
+        state.pop(key)
+    t2 = Teacher(3, TeacherConfig(n_steps=3), seed=0)
+    t2.load_state_dict(state)
+    assert t2.hold_left == 0 and t2.ask().shape == (3,) and t2.current is not None

@@ -2,7 +2,7 @@
 
 Layout read here (both ``runs/`` and the committed ``data/``)::
 
-    <root>/<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
+    <root>/[<group>/]<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
 
 Statistics: mean ± std over seeds (the paper's format); the interquartile mean (IQM, the mean of
 the middle 50 % of seeds) with a percentile-bootstrap 95 % confidence interval from

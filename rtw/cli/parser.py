@@ -100,7 +100,9 @@ def _profiles_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _out_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="runs", help="parent folder of run folders (<out>/<profile>/<task>/...)")
+    parser.add_argument(
+        "--out", default="runs", help="parent folder of run folders (<out>/[<group>/]<profile>/<task>/...)"
+    )
 
 
 def _add_train(sub: Any, tasks: tuple[str, ...], methods: tuple[str, ...]) -> None:
@@ -174,7 +176,7 @@ def _add_sweep(sub: Any, tasks: tuple[str, ...], methods: tuple[str, ...]) -> No
         default=60.0,
         metavar="SECONDS",
         help="show each run in flight (task, method, seed, steps, success) this often, also in "
-        "<out>/<profile>/sweep.log; 0 turns it off",
+        "<out>/[<group>/]<profile>/sweep.log; 0 turns it off",
     )
 
 
@@ -244,7 +246,9 @@ def _add_collect(sub: Any) -> None:
     c = _command(sub, "collect", "copy the small result files of a profile's run folders into data/")
     _profiles_option(c)
     _out_option(c)
-    c.add_argument("--data", default="data", help="folder of committed results (written: <data>/<profile>/...)")
+    c.add_argument(
+        "--data", default="data", help="folder of committed results (written: <data>/[<group>/]<profile>/...)"
+    )
 
 
 def _add_video(sub: Any) -> None:

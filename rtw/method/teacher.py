@@ -5,7 +5,7 @@ primary reward per step and its mean auxiliary rewards per step (raw, unweighted
 state has ``2K + 1`` entries (7 for navigation, 9 for off-road, Table I). Action: ``w in [0, 1]^K``.
 Reward: the student's primary reward.
 
-Choices the paper leaves open are explicit fields of :class:`TeacherConfig` (in :mod:`rtw.runs.config`; see
+Choices the paper leaves open are explicit fields of :class:`TeacherConfig` (in :mod:`rtw.method.teacher_config`; see
 ``docs/decisions.md`` for why the defaults are what they are):
 
 - ``w = clip((a + 1) / 2, 0, 1)`` with the policy's initial mean ``a ~ 0`` (``w ~ 0.5``;
@@ -83,7 +83,10 @@ class Teacher(WeightSource):
         first = np.concatenate([np.full(n_aux, cfg.initial_weight - self._w_offset), np.zeros(n_aux + 1)])
         self.frames: deque[np.ndarray] = deque([first] * cfg.history, maxlen=cfg.history)
         self.pending: dict[str, Any] | None = None  # transition waiting for its reward
-        self.current: dict[str, Any] | None = None  # transition of the running iteration
+        self.current: dict[str, Any] | None = None  # the decision not yet told its first iteration
+        self.held: np.ndarray | None = None  # the weights of the running decision
+        self.hold_left = 0  # iterations of the running decision still to be told
+        self.pending_start_reward = 0.0  # the teacher reward at the pending decision's first iteration
         self.last_reward = 0.0
         self.n_updates = 0
         self.episode_step = 0
@@ -108,6 +111,8 @@ class Teacher(WeightSource):
 
     # --- ask / tell -----------------------------------------------------------------------------
     def ask(self) -> np.ndarray:
+        if self.current is None and self.hold_left > 0:  # a told decision held for more iterations
+            return self.held.copy()
         obs = self.observation()
         with th.no_grad():
             obs_t = th.as_tensor(obs[None], device=self.model.device)
@@ -121,10 +126,11 @@ class Teacher(WeightSource):
             "episode_start": self.episode_start,
         }
         self.episode_start = False
-        return action_to_weights(action_np)
+        self.held, self.hold_left = action_to_weights(action_np), self.config.hold_iterations
+        return self.held.copy()
 
     def tell(self, stats: IterationStats) -> dict[str, float]:
-        if self.current is None:
+        if self.hold_left <= 0:
             raise RuntimeError("Teacher.tell() called before ask()")
         if np.shape(stats.aux_means) != (self.n_aux,):
             raise ValueError(
@@ -133,11 +139,13 @@ class Teacher(WeightSource):
         super().tell(stats)
         cfg = self.config
         reward = self.teacher_reward(stats)
-        weights = action_to_weights(self.current["action"])
-        frame = np.concatenate([weights, [stats.primary_mean], stats.aux_means]).astype(np.float64)
+        frame = np.concatenate([self.held, [stats.primary_mean], stats.aux_means]).astype(np.float64)
         frame[self.n_aux :] *= cfg.state_scale
         frame[: self.n_aux] -= self._w_offset
         self.frames.append(frame)
+        self.hold_left -= 1
+        if self.current is None:  # a later iteration of a held decision: no transition ends here
+            return self._log_values(reward)
         self.episode_step += 1
         if cfg.episode_length is not None and self.episode_step >= cfg.episode_length:
             self.episode_step = 0
@@ -149,8 +157,9 @@ class Teacher(WeightSource):
             self._store(self.current, reward, self.observation(), self.episode_start)
         else:
             if self.pending is not None:
-                self._store(self.pending, reward, self.current["obs"], self.current["episode_start"])
-            self.pending = self.current
+                credited = reward - self.pending_start_reward if cfg.hold_reward == "change" else reward
+                self._store(self.pending, credited, self.current["obs"], self.current["episode_start"])
+            self.pending, self.pending_start_reward = self.current, reward
         self.current = None
         return self._log_values(reward)
 
@@ -224,6 +233,9 @@ class Teacher(WeightSource):
                 "episode_step": self.episode_step,
                 "episode_start": self.episode_start,
                 "last_train_stats": self.last_train_stats,
+                "held": self.held,
+                "hold_left": self.hold_left,
+                "pending_start_reward": self.pending_start_reward,
             }
         )
 
@@ -243,6 +255,10 @@ class Teacher(WeightSource):
         self.episode_step = state["episode_step"]
         self.episode_start = state["episode_start"]
         self.last_train_stats = state["last_train_stats"]
+        # checkpoints written before holds existed: taken at an iteration boundary, the next ask decides
+        self.held = copy.deepcopy(state.get("held"))
+        self.hold_left = state.get("hold_left", 0)
+        self.pending_start_reward = state.get("pending_start_reward", 0.0)
 
 
 def teacher_drift(

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from rtw.checks import check_types
 
 TEACHER_REWARDS = ("primary_per_step", "primary_per_episode", "success_rate")
+HOLD_REWARDS = ("level", "change")
 
 
 @dataclass
@@ -58,6 +59,15 @@ class TeacherConfig:
     always-positive input the critic can use as a bias while it learns a positive return, which
     makes ``V`` rise with ``w`` and, through the bootstrap ``γ V(s_t+1)`` (``s_t+1`` holds
     ``w_t``), credits larger weights whatever the reward (docs/decisions.md, "The teacher's drift")."""
+    hold_iterations: int = 1
+    """Beyond the paper (1: Algorithm 1): one teacher decision per this many student iterations, its weights
+    held for all of them, so that a decision acts on the student ``k`` times before it is rewarded. The
+    decision's reward is read at the first iteration after the hold (``reward_lag`` 1 at the level of
+    decisions); the teacher's state is the last iteration's."""
+    hold_reward: str = "level"
+    """With holds: ``"level"``, the teacher reward of the first iteration after the hold (1 iteration:
+    the paper's); ``"change"``, that minus the teacher reward of the hold's first iteration (collected
+    before the held weights trained the student), i.e. the change in success the hold brought."""
 
     def __post_init__(self) -> None:
         check_types(self, "teacher ")
@@ -78,3 +88,9 @@ class TeacherConfig:
             raise ValueError(f"teacher learning_rate must be > 0, got {self.learning_rate}")
         if not 0.0 <= self.initial_weight <= 1.0:
             raise ValueError(f"teacher initial_weight must lie in [0, 1], got {self.initial_weight}")
+        if self.hold_iterations < 1:
+            raise ValueError(f"teacher hold_iterations must be >= 1, got {self.hold_iterations}")
+        if self.hold_reward not in HOLD_REWARDS:
+            raise ValueError(f"teacher hold_reward must be one of {HOLD_REWARDS}, got {self.hold_reward!r}")
+        if self.reward_lag == 0 and (self.hold_iterations > 1 or self.hold_reward != "level"):
+            raise ValueError("teacher hold_iterations > 1 and hold_reward 'change' need reward_lag = 1")

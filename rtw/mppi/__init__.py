@@ -1,14 +1,9 @@
 """Model Predictive Path Integral control (MPPI), batched in NumPy, and the two tasks' MPPI baselines.
 
-:class:`MPPI` is the information-theoretic MPPI of Williams et al. (2017, "Information theoretic MPC
-for model-based reinforcement learning"): sample ``K`` perturbations ``eps ~ N(0, diag(sigma^2))`` of
-the nominal control sequence ``U`` (horizon ``T``), roll the batched dynamics out, score every sample by
-its trajectory cost plus the control cost ``lambda * sum_t U_t^T Sigma^-1 eps_t``, and move ``U`` by
-the softmin-weighted mean of the perturbations (temperature ``lambda``). The plan is warm-started by
-shifting it one step after each command; an optional Savitzky-Golay or moving-average filter smooths
-it. Noise comes from a seeded ``numpy.random.Generator``: same seed, same plans.
+:class:`MPPI` is the information-theoretic MPPI of Williams et al. (2017; :mod:`rtw.mppi.sampler`).
 
-The paper's planning baseline (Table II, "MPPI", 2.0 s horizon) for each task is a :class:`Controller`
+The paper's planning baseline (Table II, "MPPI", 2.0 s horizon) for each task is a
+:class:`rtw.evaluation.controllers.Controller`
 (:mod:`rtw.evaluation.controllers`) that runs one :class:`MPPI` per environment on the env's privileged
 *planner view* (map or terrain, pose, goal, limits):
 

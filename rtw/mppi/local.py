@@ -60,7 +60,8 @@ class LocalCostmap:
         self._scans: deque[np.ndarray] = deque(maxlen=config.memory_steps)
 
     def update(self, view: Any) -> _LocalGrid:
-        """Add the scan of ``view`` (a :class:`NavSensorView`) and return the grid around its pose."""
+        """Add the scan of ``view`` (a :class:`rtw.envs.navigation.view.NavSensorView`) and return the grid
+        around its pose."""
         self._scans.append(view.hits())
         res, n = self.config.resolution, self.n
         x, y = view.pose[0], view.pose[1]
@@ -106,14 +107,15 @@ class _LocalCost:
 class NavLocalMPPIController(MPPIController):
     """Sensor-only navigation MPPI: obstacle cost from the robot's recent lidar scans, straight-line goal.
 
-    Information used (from :class:`NavSensorView`): the current scan, the pose (odometry), the goal
+    Information used (from :class:`~rtw.envs.navigation.view.NavSensorView`): the current scan, the pose
+    (odometry), the goal
     position and the robot's limits. Never the map. Inputs and action normalisation are those of
     :class:`rtw.mppi.nav.NavMPPIController`.
 
     :param config: MPPI settings (default :data:`rtw.mppi.nav.NAV_MPPI_CONFIG`).
     :param weights: cost weights (``geodesic`` is forced off: there is no map to plan on).
     :param costmap: the scan memory and local grid.
-    :param seed: base seed, as :class:`NavMPPIController`.
+    :param seed: base seed, as :class:`rtw.mppi.nav.NavMPPIController`.
     """
 
     view = "sensor_view"

@@ -179,7 +179,7 @@ class OffroadMPPIController(MPPIController):
 
     :param config: MPPI settings (default :data:`OFFROAD_MPPI_CONFIG`; ``noise_sigma`` in [rad, m/s]).
     :param weights: cost weights.
-    :param seed: base seed, as for :class:`NavMPPIController`.
+    :param seed: base seed, as for :class:`rtw.mppi.nav.NavMPPIController`.
     :param step_fn: dynamics ``step_numpy(state, control, terrain, params, dt)``; default: the vehicle
         model's NumPy twin (:func:`rtw.envs.offroad.vehicle_numpy.step_numpy`).
     :param roll_pitch_fn: ``roll_pitch_numpy(states, terrain, params) -> (roll, pitch)``; default: the

@@ -21,8 +21,9 @@ Tables are written as Markdown, CSV and LaTeX; plots as PNG and PDF. Every artef
 shows (profile, seeds, commit, date). Missing tasks or methods are stated, never fatal.
 
 The package: ``paper`` (the paper's numbers, labels, colours), ``resultset`` (:class:`ResultSet`,
-:func:`load`), ``format`` (Markdown/LaTeX/CSV writers), ``tables``, ``plots``, ``claims`` and ``build``
-(:func:`make_all`, the README and REPRODUCTION blocks); beside them the tables of the open questions
+:func:`load`), ``format`` (Markdown/LaTeX/CSV writers), ``tables``, ``plots``, ``claims``, ``build``
+(:func:`make_all`: one step per artefact, then the REPRODUCTION block) and ``readmes`` (the generated
+READMEs and the REPRODUCTION block's text); beside them the tables of the open questions
 (``offroad``, ``landscape``, ``misspecified``) and ``teacher_signal`` (the teacher's power analysis). The
 interval statistics are :mod:`rtw.analysis.results`'. Everything a notebook uses is importable from here.
 """

@@ -1,7 +1,7 @@
 """``make figures``: every table and figure from ``data/`` (:data:`STEPS`, one function per artefact), then
 the generated block of ``REPRODUCTION.md`` (:func:`update_reproduction`, a step of its own).
 
-:func:`write_data_readme` (:mod:`rtw.report.readmes`) rewrites ``data/README.md``'s table of result sets.
+:func:`rtw.report.readmes.write_data_readme` rewrites ``data/README.md``'s table of result sets.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def ablations(r: Report) -> None:
         "final success on the held-out instances; the difference to RTW of the same seeds, independent bootstrap CI."
         "\n\n"
         if len(ab)
-        else "- **no ablation results yet** (expected under data/<ablation profile>/)\n\n"
+        else "- **no ablation results yet** (expected under data/ablations/<profile>/)\n\n"
     )
     ab_folders = [
         Path(r.data_dir) / p / t / m / f"seed{s}"

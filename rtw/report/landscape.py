@@ -152,7 +152,7 @@ def effects_display(effects: pd.DataFrame) -> pd.DataFrame:
 def landscape_note(table: pd.DataFrame, effects: pd.DataFrame, rtw_w: pd.DataFrame) -> str:
     """The findings in plain words, from the numbers (or what is still missing)."""
     if table.empty:
-        return "- **no landscape results yet** (expected under data/nav_landscape_*/ and data/quick/nav/)\n\n"
+        return "- **no landscape results yet** (expected under data/landscape/nav_landscape_*/ and data/quick/nav/)\n\n"
     missing = [
         _weights_label(c)
         for c in (tuple(float(v) for v in c) for c in product((0, 1), repeat=3))

@@ -3,8 +3,8 @@
 A sweep too long for one working session leaves partial run folders in ``runs/``, which a fresh machine
 does not have. :func:`park` copies each unfinished run's resumable files (``config.json``,
 ``progress.csv``, ``provenance.json`` and its ``checkpoint.pt``, < 1 MB) to
-``data/_inflight/<profile>/<task>/<method>/seed<N>/`` to be committed, and drops parked copies whose run has
-since been collected into ``data/<profile>/``. :func:`unpark` (run by every sweep before it starts)
+``data/_inflight/[<group>/]<profile>/<task>/<method>/seed<N>/`` to be committed, and drops parked copies whose run has
+since been collected into ``data/[<group>/]<profile>/``. :func:`unpark` (run by every sweep before it starts)
 copies a parked run back into the sweep's ``out`` folder when ``out`` has no run of it as far along, so
 the sweep resumes it from its checkpoint instead of starting over. Both check each run's ``config.json``
 against the profile's current config (``config_of``): a run of another config is neither parked nor
@@ -69,7 +69,7 @@ def _started(folder: Path) -> Any:
 
 
 def collected(parked_folder: Path, result_folder: Path) -> bool:
-    """Whether ``result_folder`` (in ``data/<profile>/``) holds the finished result of the run parked in
+    """Whether ``result_folder`` (in ``data/[<group>/]<profile>/``) holds the finished result of the run parked in
     ``parked_folder``: the same run (the same start time in ``provenance.json``) with its ``eval.json``. A
     committed result of an earlier run of the same job (a retrain) does not count."""
     return (result_folder / "eval.json").exists() and _started(result_folder) == _started(parked_folder)
@@ -85,7 +85,7 @@ def _copy(src: Path, dest: Path) -> None:
 def park(
     out: str | Path, profile: str, data: str | Path = "data", config_of: ConfigOf | None = None
 ) -> tuple[list[Path], list[Path], list[Path]]:
-    """Copy the unfinished runs of ``profile`` in ``out`` to ``data/_inflight/<profile>/`` (unless the parked
+    """Copy the unfinished runs of ``profile`` in ``out`` to ``data/_inflight/[<group>/]<profile>/`` (unless the parked
     copy is further along); remove parked runs that are finished and collected.
 
     :param config_of: the profile's config per run; runs made with another config are not parked.
@@ -122,7 +122,7 @@ def unpark(
     config_of: ConfigOf | None = None,
     busy: Callable[[Path], bool] = lambda folder: False,
 ) -> tuple[list[Path], list[Path]]:
-    """Copy parked runs of ``profile`` into ``out`` unless ``data/<profile>/`` holds their result already
+    """Copy parked runs of ``profile`` into ``out`` unless ``data/[<group>/]<profile>/`` holds their result already
     (collected) or ``out`` has a finished run, a partial one at least as far along, a run of another
     config or a run in progress (``busy(folder)``).
 

@@ -58,7 +58,7 @@ def plan_sweep(
     data: str | Path | None = "data",
     skip_committed: bool = False,
 ) -> list[SweepPlan]:
-    """What :func:`sweep` would run, one :class:`SweepPlan` per profile; the parameters are its own.
+    """What :func:`rtw.sweep.runner.sweep` would run, one :class:`SweepPlan` per profile; the parameters are its own.
 
     Every profile and job is checked before any folder is touched; then runs parked in
     ``<data>/_inflight`` are copied into ``out`` (to be resumed), and a job finished in ``out`` under
@@ -114,7 +114,7 @@ def status(profile_name: str, out: str | Path = "runs", data: str | Path | None 
     """The state of every job of a profile (see :func:`job_state`); with ``data``, a job that ``out`` does
     not have is ``parked`` if it waits in ``<data>/_inflight`` uncollected (:mod:`rtw.sweep.parking`;
     ``parked-stale``: with another config, so a sweep will not resume it), else ``committed`` if its
-    result is in ``<data>/<profile>/`` (a sweep into ``out`` trains it again)."""
+    result is in ``<data>/[<group>/]<profile>/`` (a sweep into ``out`` trains it again)."""
     profile = load_profile(profile_name)
     waiting = parked(profile.result_set, data, profile.saved_config) if data is not None else {}
     rows = []

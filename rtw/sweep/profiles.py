@@ -33,7 +33,7 @@ TOP_KEYS = ("extends", "sweep", "proxy", *sorted(TASKS))
 one table per task."""
 SWEEP_KEYS = ("tasks", "methods", "seeds", "extra_seeds", "mppi", "heuristic", "proxy", "description")
 PROXY_TASK = "offroad_proxy"
-"""Run folders of the Table III proxy: ``<out>/<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
+"""Run folders of the Table III proxy: ``<out>/[<group>/]<profile>/offroad_proxy/<method>/seed<k>/eval.json``."""
 PAPER_METHODS = ("er", "rr", "rtw")
 """The paper's three methods: Table II's rows first in a profile's jobs, and the students the Table III
 proxy drives."""
@@ -280,7 +280,7 @@ def profile_names(names: str | Path | Iterable[str | Path]) -> list[str]:
     ``ablations``). The same file named twice (by name, relative or absolute path) counts once.
 
     :raises ValueError: nothing named, a folder without profiles, or two files of one name (their runs
-        would share ``<out>/<name>/``).
+        and results would carry the same profile name).
     """
     items = [names] if isinstance(names, str | Path) else list(names)
     if not items:
@@ -304,7 +304,8 @@ def profile_names(names: str | Path | Iterable[str | Path]) -> list[str]:
             continue
         if path.stem in by_stem:
             raise ValueError(
-                f"profiles {by_stem[path.stem]} and {path} share the name {path.stem!r} (and so <out>/{path.stem}/)"
+                f"profiles {by_stem[path.stem]} and {path} share the name {path.stem!r} "
+                "(their results would be confused)"
             )
         unique[path], by_stem[path.stem] = name, path
     return list(unique.values())

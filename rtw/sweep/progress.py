@@ -7,7 +7,7 @@ own process and writes, every ``interval_s``, a line per run in flight::
 
     [00:41:07] in flight nav/rtw/seed0: 1.23M/3.00M steps (41 %), success 0.62, held-out 0.55, 3.9 min, ~5.6 min left
 
-to the terminal (through the sweep's ``echo``) and, with a time stamp, to ``<out>/<profile>/sweep.log``,
+to the terminal (through the sweep's ``echo``) and, with a time stamp, to ``<out>/[<group>/]<profile>/sweep.log``,
 which also receives every finished-run line.
 """
 

@@ -1,7 +1,8 @@
 """Running a sweep: every unfinished job of its plans in one pool of workers (local processes or Ray),
 resumable, its progress shown and logged, stopped cleanly by Ctrl-C or SIGTERM.
 
-Run folders live at ``<out>/<profile>/<task>/<method>/seed<k>/``.
+Run folders live at ``<out>/[<group>/]<profile>/<task>/<method>/seed<k>/`` (``<group>/``: the folder of
+``rtw/profiles/`` that holds the profile, if any: :attr:`rtw.sweep.profiles.Profile.result_set`).
 """
 
 from __future__ import annotations
@@ -33,13 +34,13 @@ def sweep(
 ) -> list[dict[str, Any]]:
     """Run every unfinished job of a profile, or of several; finished jobs are skipped, partial ones resumed.
 
-    Several profiles (a list, or a folder of them: :func:`profile_names`) share one pool of workers, so
-    that the cores stay busy across profiles; when there is more than one, each result carries its
+    Several profiles (a list, or a folder of them: :func:`rtw.sweep.profiles.profile_names`) share one pool of
+    workers, so that the cores stay busy across profiles; when there is more than one, each result carries its
     ``profile`` and each line names it.
 
     Every ``progress_every_s`` (0: never) each run in flight is shown through ``echo`` (task, method,
     seed, steps, success; :mod:`rtw.sweep.progress`); those lines and every finished-run line are
-    appended to ``<out>/<profile>/sweep.log``.
+    appended to ``<out>/[<group>/]<profile>/sweep.log``.
 
     :param data: where runs parked by another machine wait (``<data>/_inflight``, :mod:`rtw.sweep.parking`):
         they are copied into ``out`` first and resumed; ``None`` skips that.
@@ -52,7 +53,7 @@ def sweep(
         of each profile's jobs that are in ``only``.
     :param echo: receives one line per finished run.
     :param skip_committed: leave out the jobs whose results ``data`` already holds
-        (``<data>/<profile>/.../eval.json``): train only what the committed results lack.
+        (``<data>/[<group>/]<profile>/.../eval.json``): train only what the committed results lack.
     """
     plans = plan_sweep(profile_name, out, only, echo, data, skip_committed)
     return run_sweep(plans, out, workers, backend, echo, progress_every_s)
@@ -115,7 +116,8 @@ def run_sweep(
 def _sweep_stopped(
     plans: list[SweepPlan], results: list[dict[str, Any]], signum: int, monitors: dict[str, SweepMonitor]
 ) -> interrupt.Interrupted:
-    """The one line of a stopped sweep (logged in each ``sweep.log``), as the :class:`Interrupted` to raise."""
+    """The one line of a stopped sweep (logged in each ``sweep.log``), as the
+    :class:`rtw.runs.interrupt.Interrupted` to raise."""
     stopped = [r for r in results if "interrupted" in r]
     names = [interrupted_line(_run_name(r), r["checkpoint"]) for r in stopped]
     left = sum(len(p.todo) for p in plans) - len(results)

@@ -13,9 +13,9 @@ stop requested by a signal (:mod:`rtw.runs.interrupt`; a ``KeyboardInterrupt`` t
 step and writes the state of the last iteration boundary as the last checkpoint, losing no iteration
 but the one in progress.
 
-This module is the loop; what it is built from lives beside it: the configs (:mod:`rtw.runs.config`,
-re-exported here), the run folder's text files (:mod:`rtw.runs.files`), the checkpoint
-(:mod:`rtw.runs.checkpoints`) and the student's env, PPO and evaluation (:mod:`rtw.train.student`).
+This module is the loop; what it is built from lives below it: the configs (:mod:`rtw.runs.config`), the
+run folder's text files (:mod:`rtw.runs.files`), the checkpoint (:mod:`rtw.runs.checkpoints`), the
+student's env and PPO (:mod:`rtw.train.student`) and its evaluation (:mod:`rtw.evaluation.student`).
 """
 
 from __future__ import annotations

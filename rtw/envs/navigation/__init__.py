@@ -36,10 +36,11 @@ Reward terms (``info["reward_<term>"]``, coefficients in :class:`NavConfig`; ER 
 
 Episode metrics (``info["metrics"]`` at episode end): :data:`METRICS`.
 
-The package: ``config`` (:class:`NavConfig`, the reward terms, the metrics), ``lidar``, ``footprint``,
-``view`` (:class:`NavPlannerView` and :class:`NavSensorView`, what MPPI may see), ``vec_env``
-(:class:`NavigationVecEnv`, :func:`make_vec`) and ``gym_env`` (:class:`NavigationEnv`, one robot as a
-``gymnasium.Env``).
+The package: ``config`` (:class:`NavConfig`, the reward terms, the metrics), ``maps`` (the BARN-style maps,
+train and held-out), ``gridpaths`` (8-connected grid shortest paths), ``lidar``, ``footprint``, ``view``
+(:class:`NavPlannerView` and :class:`NavSensorView`, what MPPI may see), ``vec_env``
+(:class:`NavigationVecEnv`, :func:`make_vec`), ``gym_env`` (:class:`NavigationEnv`, one robot as a
+``gymnasium.Env``) and ``render`` (a top-down picture).
 """
 
 from rtw.envs.navigation.config import EVAL_INSTANCES, METRICS, REWARD_SPEC, NavConfig

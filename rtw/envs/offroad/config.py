@@ -120,7 +120,7 @@ class OffroadConfig:
     goal_scale_m: float = 10.0
     """The goal in the vehicle frame is divided by this (and clipped to ±4)."""
     render_size: int = 256
-    """Side (pixels) of :meth:`OffroadEnv.render_rgb` images."""
+    """Side (pixels) of :meth:`rtw.envs.offroad.env.OffroadEnv.render_rgb` images."""
 
     def __post_init__(self) -> None:
         n_sub = self.control_dt * self.physics_hz

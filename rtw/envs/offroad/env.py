@@ -1,4 +1,4 @@
-"""Off-road mobility on vertically challenging terrain (paper, section IV-A), on PyBullet.
+"""Off-road mobility on vertically challenging terrain (paper, section IV-B), on PyBullet.
 
 A 1/10-scale car (:mod:`rtw.envs.offroad.racecar`) drives from a spawn pad to a goal 24-28 m away (the
 rock-field terrain; 8-10 m on ``hills_v1``) across a procedural heightfield (:mod:`rtw.envs.offroad.terrain`)
@@ -422,28 +422,13 @@ class OffroadEnv(gym.Env):
 
         return top_down(self)
 
-    def render_chase(
-        self,
-        width: int = 256,
-        height: int = 192,
-        yaw: float | None = None,
-        distance_m: float = 2.2,
-        height_m: float = 1.2,
-        fov_deg: float = 60.0,
-    ) -> np.ndarray:
-        """Chase-camera image ``(height, width, 3) uint8``: PyBullet's TinyRenderer (no screen or GPU
-        needed) from ``distance_m`` behind and ``height_m`` above the car, looking at a point 1 m ahead of
-        it; terrain in earth tones, the goal as a green disc of ``goal_radius_m`` with a post.
-
-        :param yaw: heading of the camera (rad, world frame); the car's heading when ``None`` (pass a
-            smoothed heading for a steadier picture).
-        :param fov_deg: vertical field of view (degrees).
-
-        The first call adds a visual-only goal marker (no collision shape: the physics are unchanged).
-        """
+    def render_chase(self, width: int = 256, height: int = 192, **camera: Any) -> np.ndarray:
+        """Chase-camera image ``(height, width, 3) uint8`` from behind the car (PyBullet's TinyRenderer, no
+        screen or GPU); ``camera``: ``yaw``, ``distance_m``, ``height_m``, ``fov_deg`` of
+        :func:`rtw.envs.offroad.render.chase`."""
         from rtw.envs.offroad.render import chase
 
-        return chase(self, width, height, yaw, distance_m, height_m, fov_deg)
+        return chase(self, width, height, **camera)
 
     def render(self) -> np.ndarray:
         return self.render_rgb()

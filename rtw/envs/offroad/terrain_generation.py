@@ -1,8 +1,8 @@
 """Procedural terrain generators and their configuration (heights only; :mod:`rtw.envs.offroad.terrain`
 wraps them in a :class:`~rtw.envs.offroad.terrain.Terrain`).
 
-Generation (:meth:`Terrain.generate`), all relief amplitudes scaled by ``difficulty`` (0 = flat,
-1 = the default terrain). Two generators, chosen by ``TerrainConfig.generator``:
+Generation (:meth:`~rtw.envs.offroad.terrain.Terrain.generate`), all relief amplitudes scaled by ``difficulty``
+(0 = flat, 1 = the default terrain). Two generators, chosen by ``TerrainConfig.generator``:
 
 ``"rock_fields"`` (the default, ``TerrainConfig()``; docs/decisions.md, "The rock-field terrain"):
 mostly gentle ground with fields of steep-sided boulders that a 1/10 car cannot climb (the wheel
