@@ -284,7 +284,7 @@ def teacher_drift(
     means = []
     for i in range(decisions):
         teacher.ask()
-        if hide_weights:
+        if hide_weights and teacher.current is not None:  # a new decision (not a held one)
             teacher.current["obs"][:n_aux] = 0.0
         success = (0.7 if reward == "constant" else 0.3 + 0.6 * i / decisions) + rng.normal(0, 0.036)
         aux = 0.1 + rng.normal(0, 0.01, n_aux)
