@@ -446,3 +446,23 @@ def test_fig3_legend_sits_below_the_axis_labels(made: tuple[Path, Path, list[Pat
     renderer = canvas.get_renderer()
     lowest = min(ax.get_tightbbox(renderer).y0 for ax in fig.axes)
     assert legend.get_window_extent(renderer).y1 < lowest
+
+
+def test_the_offroad_paper_set_gets_its_own_calibration_and_table2_beside_the_shown_set(tmp_path: Path) -> None:
+    """data/offroad_paper (the task as the paper specifies it) is shown beside the quick set as it fills:
+    its calibration, with the one-run target of 45 min, and Table II's off-road rows of its finished runs."""
+    from rtw.report.offroad import write_offroad_tables
+
+    rng = np.random.default_rng(0)
+    data = tmp_path / "data"
+    for method in ("er", "heuristic"):
+        _write_run(data / "offroad_paper" / "offroad" / method / "seed0", "offroad", method, 0, rng, level=0.3)
+    _write_run(data / "offroad_paper" / "offroad" / "mppi" / "seed0", "offroad", "mppi", 0, rng, mppi=True)
+    out = tmp_path / "figures"
+    out.mkdir()
+    names = {p.name for p in write_offroad_tables(data, out, "quick")}
+    assert {"offroad_paper_calibration.md", "table2_offroad_paper.md"} <= names
+    assert "offroad_calibration.md" not in names and "table2_offroad_v1.md" not in names  # no such sets here
+    assert "<= 45 min" in (out / "offroad_paper_calibration.md").read_text()
+    table = (out / "table2_offroad_paper.md").read_text()
+    assert "| ER | 1 |" in table and "| RTW | 0 | no data" in table

@@ -67,9 +67,11 @@ def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:
     }
 
 
-def offroad_calibration(data: str | Path, profile: str = "quick") -> dict[str, Any]:
+def offroad_calibration(
+    data: str | Path, profile: str = "quick", run_minutes_max: float = RUN_MINUTES_MAX
+) -> dict[str, Any]:
     """Every calibration figure of the off-road task in ``data/<profile>`` with its target and verdict
-    (``None`` where the result set lacks the runs it needs)."""
+    (``None`` where the result set lacks the runs it needs); ``run_minutes_max``: the target for one run."""
     root = Path(data) / profile / "offroad"
     if not root.exists():
         raise FileNotFoundError(f"no off-road results in {root}")
@@ -123,8 +125,8 @@ def offroad_calibration(data: str | Path, profile: str = "quick") -> dict[str, A
         out["run_minutes_median"] = float(minutes.median())
         out["run_minutes_range"] = [float(minutes.min()), float(minutes.max())]
         out["n_runs_timed"] = int(len(minutes))
-        ok = out["run_minutes_median"] <= RUN_MINUTES_MAX
-        out["targets"]["run_minutes"] = _verdict(out["run_minutes_median"], f"<= {RUN_MINUTES_MAX:.0f} min", ok)
+        ok = out["run_minutes_median"] <= run_minutes_max
+        out["targets"]["run_minutes"] = _verdict(out["run_minutes_median"], f"<= {run_minutes_max:.0f} min", ok)
     return out
 
 

@@ -1,6 +1,7 @@
 """The off-road task's own tables: its calibration against baselines that do not learn (docs/decisions.md,
-"The rock-field terrain"), and Table II of the first off-road task (``hills_v1``, ``data/offroad_v1``) kept
-beside the current one."""
+"The rock-field terrain"), and beside the current set the other two off-road tasks: the task as the paper
+specifies it (``data/offroad_paper``, calibration and Table II) and the first task (``hills_v1``,
+``data/offroad_v1``, Table II)."""
 
 from __future__ import annotations
 
@@ -8,13 +9,18 @@ from pathlib import Path
 
 import pandas as pd
 
-from rtw.analysis.calibration import offroad_calibration
+from rtw.analysis.calibration import RUN_MINUTES_MAX, offroad_calibration
 from rtw.analysis.results import run_folders
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
 from rtw.report.resultset import bootstrap_footer, load
 
 V1_PROFILE = "offroad_v1"
+PAPER_PROFILE = "offroad_paper"
+ROCKS_SECTION = "The rock-field terrain"
+PAPER_SECTION = "Off-road as the paper specifies it"
+PAPER_RUN_MINUTES_MAX = 45.0
+"""The off-road issue's target for one ``offroad_paper`` run (minutes on one core)."""
 
 
 def calibration_display(cal: dict) -> pd.DataFrame:
@@ -72,45 +78,67 @@ def calibration_display(cal: dict) -> pd.DataFrame:
 
 
 def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[Path]:
-    """``offroad_calibration.{csv,md,tex}`` of ``profile`` and ``table2_offroad_v1.*`` (if the sets exist)."""
-    written: list[Path] = []
+    """``offroad_calibration.*`` of ``profile``, and beside it the two other off-road result sets if they exist:
+    ``offroad_paper_calibration.*`` and ``table2_offroad_paper.*`` (the task as the paper specifies it, with
+    whatever runs are finished) and ``table2_offroad_v1.*`` (the first task)."""
     data_dir = Path(data_dir)
-    if (data_dir / profile / "offroad").exists():
-        cal = offroad_calibration(data_dir, profile)
-        tidy = pd.DataFrame(
-            [
-                {"target": k, "value": v["value"], "target_text": v["target"], "met": v["met"]}
-                for k, v in cal["targets"].items()
-            ]
+    written = _calibration(data_dir, out, profile, "offroad_calibration", ROCKS_SECTION, RUN_MINUTES_MAX)
+    if profile != PAPER_PROFILE:
+        written += _calibration(
+            data_dir, out, PAPER_PROFILE, "offroad_paper_calibration", PAPER_SECTION, PAPER_RUN_MINUTES_MAX
         )
-        note = (
-            "Calibration of the off-road task (docs/decisions.md, 'The rock-field terrain') against baselines that "
-            "do not learn and against ER, never against RTW; computed by "
-            "`rtw.analysis.calibration.offroad_calibration` from "
-            f"`data/{profile}/offroad/{{heuristic,mppi,er}}/`. "
-            f"Heuristic success by speed: {cal.get('heuristic_success_by_speed') or 'no data'}.\n\n"
-        )
-        written += write_table(
-            out,
-            "offroad_calibration",
-            tidy,
-            calibration_display(cal),
-            "Off-road task calibration",
-            f"data/{profile}",
-            note,
-        )
-    if (data_dir / V1_PROFILE).exists():
-        rs = load(data_dir, V1_PROFILE)
-        t2 = tables.table2(rs)
-        disp, _ = tables.table2_display(t2, rs)
-        disp = [(sub, df) for sub, df in disp if sub.startswith("Off-road")]
-        note = (
-            "The first off-road task (`rtw/profiles/offroad_v1.toml`: `hills_v1` terrain, difficulty 0.7, 8-10 m "
-            "course), replaced because driving straight at the goal at 3 m/s solved it (88 %). "
-            "Kept as measured then.\n\n"
-        )
-        footer = bootstrap_footer(data_dir, [f for f in run_folders(data_dir, V1_PROFILE) if f.parts[-3] == "offroad"])
-        written += write_table(
-            out, "table2_offroad_v1", t2, disp, "Table II, first off-road task (hills_v1)", rs.label(), note, footer
-        )
+    written += _offroad_table2(
+        data_dir,
+        out,
+        PAPER_PROFILE,
+        "Table II, off-road as the paper specifies it (offroad_paper; runs finished so far)",
+        "The off-road task with the car's body colliding, speed, stall and tilt paid per step at the paper's "
+        "values, no reward clip and Table I's student for 3 M steps (`rtw/profiles/offroad_paper.toml`; "
+        f"docs/decisions.md, '{PAPER_SECTION}'). Its sweep is in progress: only finished runs are shown.\n\n",
+    )
+    written += _offroad_table2(
+        data_dir,
+        out,
+        V1_PROFILE,
+        "Table II, first off-road task (hills_v1)",
+        "The first off-road task (`rtw/profiles/offroad_v1.toml`: `hills_v1` terrain, difficulty 0.7, 8-10 m "
+        "course), replaced because driving straight at the goal at 3 m/s solved it (88 %). "
+        "Kept as measured then.\n\n",
+    )
     return written
+
+
+def _calibration(
+    data_dir: Path, out: Path, profile: str, stem: str, section: str, run_minutes_max: float
+) -> list[Path]:
+    """``<stem>.{csv,md,tex}``: the calibration of the off-road task in ``data/<profile>``, if it exists."""
+    if not (data_dir / profile / "offroad").exists():
+        return []
+    cal = offroad_calibration(data_dir, profile, run_minutes_max)
+    tidy = pd.DataFrame(
+        [
+            {"target": k, "value": v["value"], "target_text": v["target"], "met": v["met"]}
+            for k, v in cal["targets"].items()
+        ]
+    )
+    note = (
+        f"Calibration of the off-road task (docs/decisions.md, '{section}') against baselines that "
+        "do not learn and against ER, never against RTW; computed by "
+        "`rtw.analysis.calibration.offroad_calibration` from "
+        f"`data/{profile}/offroad/{{heuristic,mppi,er}}/`. "
+        f"Heuristic success by speed: {cal.get('heuristic_success_by_speed') or 'no data'}.\n\n"
+    )
+    title = "Off-road task calibration" + ("" if profile != PAPER_PROFILE else " (offroad_paper)")
+    return write_table(out, stem, tidy, calibration_display(cal), title, f"data/{profile}", note)
+
+
+def _offroad_table2(data_dir: Path, out: Path, profile: str, title: str, note: str) -> list[Path]:
+    """``table2_<profile>.{csv,md,tex}``: the off-road rows of Table II of result set ``profile``, if it exists."""
+    if not (data_dir / profile).exists():
+        return []
+    rs = load(data_dir, profile)
+    t2 = tables.table2(rs)
+    disp, _ = tables.table2_display(t2, rs)
+    disp = [(sub, df) for sub, df in disp if sub.startswith("Off-road")]
+    footer = bootstrap_footer(data_dir, [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"])
+    return write_table(out, f"table2_{profile}", t2, disp, title, rs.label(), note, footer)
