@@ -4,8 +4,9 @@ reward that ignores the weights.
 Each variant of the RTW teacher (the paper's, holds of ``k`` iterations rewarded by the success level or
 its change over the hold, centred weights, γ = 0) is scored twice:
 
-- **tiny task** (``rtw.envs.tiny``: the progress term helps, the lure term hurts): the student of
-  ``tests/test_training.py``'s tiny-task test, ``--steps`` env steps per run, ``--seeds`` seeds; the score
+- **tiny task** (``rtw.envs.tiny``: the progress term helps, the lure term hurts): its reference run
+  (:data:`rtw.envs.tiny.REFERENCE_RUN`, as ``tests/test_training.py``'s tiny-task test), ``--steps`` env
+  steps per run, ``--seeds`` seeds; the score
   is the teacher's mean weight on progress minus its weight on the lure over the last 40 iterations
   (higher is better, the untrained teacher's is 0), how many seeds order them right, and the student's
   final success;
@@ -23,7 +24,7 @@ Last stdout line: JSON ``{variant: {"gap_mean", "gap_ci95", "seeds_right", "succ
 from __future__ import annotations
 
 import argparse
-import json
+import copy
 import os
 import tempfile
 from pathlib import Path
@@ -34,8 +35,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from rtw.analysis.results import bootstrap_ci  # noqa: E402
+from rtw.envs.tiny import REFERENCE_RUN  # noqa: E402
 from rtw.method.teacher import teacher_drift  # noqa: E402
 from rtw.runs.config import RunConfig  # noqa: E402
+from rtw.runs.files import strict_json  # noqa: E402
 from rtw.train.loop import Run  # noqa: E402
 
 VARIANTS: dict[str, dict] = {
@@ -48,31 +51,14 @@ VARIANTS: dict[str, dict] = {
     "center_weights": {"center_weights": True},
     "gamma0": {"gamma": 0.0},
 }
-"""Teacher settings over the tiny-task test's teacher (5 transitions per update, lr 1e-3, reward scale 0.1)."""
-
-TINY_STUDENT = {
-    "n_envs": 16,
-    "n_steps": 32,
-    "batch_size": 128,
-    "n_epochs": 4,
-    "net_arch": [32, 32],
-    "learning_rate": 1e-3,
-}
-TINY_TEACHER = {"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3}
+"""Teacher settings laid over the tiny task's reference teacher (:data:`rtw.envs.tiny.REFERENCE_RUN`)."""
 
 
 def tiny_run(variant: dict, seed: int, steps: int, folder: Path) -> tuple[float, float]:
     """``(w_progress - w_lure, final success)`` of one RTW run on the tiny task."""
-    cfg = RunConfig(
-        task="tiny",
-        method="rtw",
-        seed=seed,
-        total_timesteps=steps,
-        student=TINY_STUDENT,
-        teacher={**TINY_TEACHER, **variant},
-        eval={"every_iterations": 0, "final_instances": 16, "max_envs": 16},
-        checkpoint_every=1000,
-    )
+    ref = copy.deepcopy(REFERENCE_RUN)
+    ref.update(total_timesteps=steps, teacher={**ref["teacher"], **variant})
+    cfg = RunConfig(task="tiny", method="rtw", seed=seed, **ref)
     run = Run(cfg, folder)
     run.train()
     last = pd.read_csv(folder / "progress.csv").tail(40)
@@ -108,7 +94,7 @@ def main() -> None:
             f"success {r['success_mean']:.2f}, |drift| {r['drift_abs_mean']:.3f}",
             flush=True,
         )
-    print(json.dumps(out))
+    print(strict_json(out))  # NaN (one seed: no CI) as null
 
 
 if __name__ == "__main__":

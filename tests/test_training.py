@@ -1,12 +1,15 @@
+import copy
 import json
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from rtw.envs import tiny
 from rtw.runs.checkpoints import load_checkpoint
+from rtw.runs.config import RunConfig
 from rtw.sweep.profiles import load_profile
-from rtw.train.loop import Run, RunConfig, train
+from rtw.train.loop import Run, train
 
 TIME_COLUMNS = ["wall_s", "rollout_s", "cpu_s"]
 
@@ -194,23 +197,7 @@ def test_teacher_learns_known_best_weights_on_tiny_task(tmp_path):
     bootstrap, seeds 0-4: w_lure 0.30 vs w_progress 0.64 on average, seed 0 a tie at 0.47)."""
     finals = []
     for seed in range(5):
-        cfg = RunConfig(
-            task="tiny",
-            method="rtw",
-            seed=seed,
-            total_timesteps=100_000,
-            student={
-                "n_envs": 16,
-                "n_steps": 32,
-                "batch_size": 128,
-                "n_epochs": 4,
-                "net_arch": [32, 32],
-                "learning_rate": 1e-3,
-            },
-            teacher={"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3},
-            eval={"every_iterations": 0, "final_instances": 16, "max_envs": 16},
-            checkpoint_every=1000,
-        )
+        cfg = RunConfig(task="tiny", method="rtw", seed=seed, **copy.deepcopy(tiny.REFERENCE_RUN))
         Run(cfg, tmp_path / f"rtw{seed}").train()
         last = pd.read_csv(tmp_path / f"rtw{seed}" / "progress.csv").tail(40)
         finals.append((last["teacher_mean_w0"].mean(), last["teacher_mean_w1"].mean()))  # progress, lure

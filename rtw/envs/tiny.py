@@ -43,6 +43,24 @@ RENAMED = {
     "start_noise": "start_noise_m",
 }
 """Former :class:`TinyConfig` field names -> their names now (rejected with a message naming the new one)."""
+REFERENCE_RUN = {
+    "total_timesteps": 100_000,
+    "student": {
+        "n_envs": 16,
+        "n_steps": 32,
+        "batch_size": 128,
+        "n_epochs": 4,
+        "net_arch": [32, 32],
+        "learning_rate": 1e-3,
+    },
+    "teacher": {"n_steps": 5, "reward": "primary_per_episode", "reward_scale": 0.1, "learning_rate": 1e-3},
+    "eval": {"every_iterations": 0, "final_instances": 16, "max_envs": 16},
+    "checkpoint_every": 1000,
+}
+"""The tiny task's reference RTW run (:class:`rtw.runs.config.RunConfig` fields): a student that learns the
+task in 100 k steps and a teacher (reward scale 1 / goal bonus) that learns the known best weights, low on
+the lure and high on progress (``tests/test_training.py``; ``benchmarks/teacher_variants.py`` varies its
+teacher)."""
 
 
 @dataclass
