@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -43,12 +44,10 @@ class Report:
     def label(self) -> str:
         return self.rs.label()
 
-    @property
+    @cached_property
     def footer(self) -> str:
         """The label of the shown set's RTW runs trained before the teacher's bootstrap fix."""
-        if "footer" not in self.shared:
-            self.shared["footer"] = bootstrap_footer(self.rs.root, results.run_folders(self.rs.root, self.rs.profile))
-        return self.shared["footer"]
+        return bootstrap_footer(self.rs.root, results.run_folders(self.rs.root, self.rs.profile))
 
 
 def table1(r: Report) -> None:

@@ -95,13 +95,12 @@ def config_diff(saved: dict[str, Any], expected: dict[str, Any]) -> list[tuple[s
     """``(field, saved value, expected value)`` for every field in which a run's ``config.json`` (``saved``)
     differs from ``expected`` (:func:`config_as_saved`), nested fields dotted (``student.n_steps``). A
     field missing from ``saved`` is read at its default, as :func:`same_config` does."""
-    if not same_config(saved, expected):
-        try:
-            saved = config_as_saved(RunConfig(**saved))
-        except (TypeError, ValueError):
-            pass
-    else:
+    if same_config(saved, expected):
         return []
+    try:
+        saved = config_as_saved(RunConfig(**saved))
+    except (TypeError, ValueError):
+        pass  # not a readable run config: compare it as it is
     a, b = _flat(saved), _flat(expected)
     return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
 

@@ -14,6 +14,11 @@ from rtw.sweep.parking import INFLIGHT, parked, unpark
 from rtw.sweep.profiles import Job, Profile, load_profile, profile_names, validate_job
 
 
+def _running(folder: Path) -> bool:
+    """Whether a live process holds the run folder's lock."""
+    return lock_is_held(folder / "lock")
+
+
 def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
     """``jobs`` without those whose results ``data`` holds, nor the proxies of students committed without
     their checkpoints (a proxy drives its student's checkpoint in ``out``); says what it left out."""
@@ -94,8 +99,7 @@ def plan_sweep(
     plans: list[SweepPlan] = []
     for name, profile, jobs in selected:
         if data is not None:
-            running = lambda f: lock_is_held(f / "lock")  # noqa: E731
-            picked, stale = unpark(out, profile.result_set, data, profile.saved_config, running)
+            picked, stale = unpark(out, profile.result_set, data, profile.saved_config, _running)
             if picked:
                 echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
             for folder in stale:

@@ -189,10 +189,9 @@ def result_set_of(path: Path) -> str:
 
 def _profile_path(name_or_path: str | Path, relative_to: Path | None = None) -> Path:
     path = Path(name_or_path)
-    if path.suffix != ".toml" and (PROFILE_DIR / f"{name_or_path}.toml").parent.name in GROUPS:
-        path = PROFILE_DIR / f"{name_or_path}.toml"  # a grouped built-in by its result set, "ablations/nav_rtw_lag0"
-        if path.exists():
-            return path
+    grouped = PROFILE_DIR / f"{name_or_path}.toml"  # a grouped built-in by its result set, "ablations/nav_rtw_lag0"
+    if path.suffix != ".toml" and grouped.parent.name in GROUPS and grouped.exists():
+        return grouped
     if path.suffix != ".toml":
         if str(name_or_path) not in PROFILES:
             raise ValueError(f"unknown profile {str(name_or_path)!r}; built-in profiles are {PROFILES}")

@@ -354,8 +354,6 @@ def extend_run(cfg: RunConfig, run_dir: str | Path) -> bool:
         raise FileNotFoundError(f"{run_dir} holds no run to extend (no config.json)")
     saved = read_json(config_path)
     new = config_as_saved(cfg)
-    if saved == new:
-        return False
     differing = [k for k, _, _ in config_diff(saved, new)]
     if not differing:
         return False
