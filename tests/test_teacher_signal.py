@@ -144,6 +144,18 @@ def test_teacher_signal_of_a_result_set_and_its_report(tmp_path: Path) -> None:
     assert len(shown) == 1 and pd.read_csv(out / "teacher_signal.csv")["task"].eq("nav").all()
 
 
+def test_another_result_set_gets_its_own_files_and_title(tmp_path: Path) -> None:
+    data = _write_data(tmp_path / "data", "2026-12-19T20:00:00+0000", seeds=2)
+    out = tmp_path / "figures"
+    out.mkdir()
+    written, shown = write_teacher_signal(data, out, "quick", "teacher_signal_other", "The other set")
+    assert {p.name for p in written} == {f"teacher_signal_other.{e}" for e in ("csv", "md", "tex", "png", "pdf")}
+    assert not (out / "teacher_signal.md").exists()
+    md = (out / "teacher_signal_other.md").read_text()
+    assert md.startswith("# The other set") and "predate the teacher's bootstrap fix" not in md
+    assert list(shown["n_runs"]) == [2]
+
+
 def test_runs_without_the_teachers_mean_are_stated_not_fatal(tmp_path: Path) -> None:
     data = _write_data(tmp_path / "data", "2026-12-13T20:00:00+0000", seeds=1)
     run = data / "quick" / "nav" / "rtw" / "seed0" / "progress.csv"

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from rtw.method.shaping import IterationStats
-from rtw.method.teacher import Teacher, TeacherConfig, action_to_weights
+from rtw.method.teacher import Teacher, action_to_weights
+from rtw.method.teacher_config import TeacherConfig
 from rtw.method.weights import Fixed, Random, Schedule
 
 

@@ -18,11 +18,12 @@ from rtw.analysis import results
 from rtw.report import landscape, misspecified, tables
 from rtw.report.claims import claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
-from rtw.report.offroad import write_offroad_tables
+from rtw.report.offroad import PAPER_PROFILE, write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
 from rtw.report.readmes import figures_readme, update_report
 from rtw.report.resultset import ResultSet, bootstrap_footer, folders_label, load
+from rtw.report.teacher_signal import STEM as SIGNAL_STEM
 from rtw.report.teacher_signal import compact_display, write_teacher_signal
 
 
@@ -234,10 +235,14 @@ def fig4_weight_evolution(r: Report) -> None:
 
 
 def teacher_signal(r: Report) -> None:
-    """The power analysis of the teacher's signal."""
+    """The power analysis of the teacher's signal, and beside it that of the off-road task as the paper
+    specifies it (its RTW runs get Table I's student for 3 M steps: 200 teacher decisions)."""
     written, signal = write_teacher_signal(r.data_dir, r.out, r.rs.profile)
     r.written += written
     r.shared["teacher_signal"] = signal
+    if r.rs.profile != PAPER_PROFILE and (Path(r.data_dir) / PAPER_PROFILE).is_dir():
+        title = f"The teacher's signal ({PAPER_PROFILE}: the off-road task as the paper specifies it)"
+        r.written += write_teacher_signal(r.data_dir, r.out, PAPER_PROFILE, f"{SIGNAL_STEM}_{PAPER_PROFILE}", title)[0]
 
 
 def claims_csv(r: Report) -> None:

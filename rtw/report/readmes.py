@@ -34,6 +34,7 @@ ARTEFACTS = {
     "misspecified_expert": "Navigation with a mis-specified safety term: ER vs RTW, and RTW's weight on the term",
     "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
     "teacher_signal": "The teacher's signal: one decision's effect on success, its reward's noise, transitions needed",
+    "teacher_signal_offroad_paper": "The same power analysis for the off-road task as the paper specifies it",
 }
 
 

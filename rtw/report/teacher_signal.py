@@ -240,9 +240,11 @@ def compact_display(summary: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def write_teacher_signal(data_dir: str | Path, out: Path, profile: str) -> tuple[list[Path], pd.DataFrame]:
-    """``teacher_signal.{csv,md,tex}`` (the tidy CSV holds every lag and weight) and ``teacher_signal.{png,pdf}``;
-    returns the files written and the summary (:func:`signal_summary`)."""
+def write_teacher_signal(
+    data_dir: str | Path, out: Path, profile: str, stem: str = STEM, title: str = "The teacher's signal"
+) -> tuple[list[Path], pd.DataFrame]:
+    """``<stem>.{csv,md,tex}`` (the tidy CSV holds every lag and weight) and ``<stem>.{png,pdf}`` of
+    ``profile``'s RTW runs; returns the files written and the summary (:func:`signal_summary`)."""
     summary, detail = signal_summary(data_dir, profile)
     root = Path(data_dir)
     folders = (
@@ -265,5 +267,5 @@ def write_teacher_signal(data_dir: str | Path, out: Path, profile: str) -> tuple
     else:
         parts = [("", pd.DataFrame())]
         note = NOTE + f"- **no RTW runs with the teacher's mean logged under data/{profile}/**\n\n"
-    written = write_table(out, STEM, tidy, parts, "The teacher's signal", label, note, bootstrap_footer(root, folders))
-    return written + save_figure(plot_teacher_signal(summary, detail), out, STEM, label), summary
+    written = write_table(out, stem, tidy, parts, title, label, note, bootstrap_footer(root, folders))
+    return written + save_figure(plot_teacher_signal(summary, detail), out, stem, label), summary
