@@ -15,7 +15,7 @@ from typing import Any
 import pandas as pd
 
 from rtw.analysis import results
-from rtw.report import landscape, misspecified, tables
+from rtw.report import beyond, landscape, misspecified, readmes, tables
 from rtw.report.claims import claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
 from rtw.report.offroad import PAPER_PROFILE, write_offroad_tables
@@ -254,10 +254,18 @@ def claims_csv(r: Report) -> None:
     r.shared["claims"] = cl
 
 
+def beyond_paper(r: Report) -> None:
+    """The verdicts of the studies beyond the paper."""
+    bt = beyond.beyond_table(r.data_dir)
+    display = beyond.beyond_display(bt)
+    r.written += write_table(r.out, "beyond_paper", bt, display, "Beyond the paper", r.label, readmes.BEYOND_NOTE)
+    r.shared["beyond"] = display
+
+
 def readme(r: Report) -> None:
-    """``figures/README.md``: the data shown, the artefacts and every claim with its rule."""
+    """``figures/README.md``: the data shown, the artefacts, every claim with its rule, the studies beyond."""
     path = r.out / "README.md"
-    path.write_text(figures_readme(r.rs, r.shared["claims"], r.written, r.data_dir, r.footer))
+    path.write_text(figures_readme(r.rs, r.shared["claims"], r.written, r.data_dir, r.footer, r.shared["beyond"]))
     r.written.append(path)
 
 
@@ -276,6 +284,7 @@ STEPS: list[Callable[[Report], None]] = [
     fig4_weight_evolution,
     teacher_signal,
     claims_csv,
+    beyond_paper,
     readme,
 ]
 """The artefacts of ``figures/``, in the order they are made: a step may use what an earlier one shared
