@@ -466,3 +466,31 @@ def test_the_offroad_paper_set_gets_its_own_calibration_and_table2_beside_the_sh
     assert "<= 45 min" in (out / "offroad_paper_calibration.md").read_text()
     table = (out / "table2_offroad_paper.md").read_text()
     assert "| ER | 1 |" in table and "| RTW | 0 | no data" in table
+
+
+def test_offroad_panels_of_two_result_sets_side_by_side(tmp_path: Path) -> None:
+    """fig3/fig4_offroad_paper: the shown set's off-road panel beside the offroad_paper set's, each from its
+    own runs (the panel titles count each set's seeds)."""
+    from rtw.report.build import Report, offroad_paper_figures
+
+    data = make_fixture(tmp_path / "data", seeds=(0, 1, 2))
+    rng = np.random.default_rng(1)
+    for method in ("er", "rtw"):
+        _write_run(data / "offroad_paper" / "offroad" / method / "seed0", "offroad", method, 0, rng, level=0.3)
+    out = tmp_path / "figures"
+    out.mkdir()
+    r = Report(report.load(data, "quick"), data, out)
+    offroad_paper_figures(r)
+    assert {p.name for p in r.written} == {f"fig{n}_offroad_paper.{e}" for n in (3, 4) for e in ("png", "pdf")}
+    from rtw.report.plots import plot_learning_curves, plot_weight_evolution, task_panels
+
+    paper = report.load(data, "offroad_paper")
+    panels = [(r.rs, "offroad", "rock fields"), (paper, "offroad", "as the paper")]
+    fig3 = plot_learning_curves(r.rs, panels=panels)
+    assert [ax.get_title() for ax in fig3.axes[:2]] == ["rock fields (3 seeds)", "as the paper (1 seed)"]
+    fig4 = plot_weight_evolution(r.rs, panels=panels)
+    assert [ax.get_title() for ax in fig4.axes] == [
+        "rock fields: RTW weights (3 seeds)",
+        "as the paper: RTW weights (1 seed)",
+    ]
+    assert len(task_panels(r.rs)) == 2  # nav and off-road of the shown set: Fig. 3 as before

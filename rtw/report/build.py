@@ -234,6 +234,21 @@ def fig4_weight_evolution(r: Report) -> None:
     r.written += save_figure(plot_weight_evolution(r.rs), r.out, "fig4_weight_evolution", r.label)
 
 
+def offroad_paper_figures(r: Report) -> None:
+    """Fig. 3's and Fig. 4's off-road panels of the shown set beside those of the off-road task as the paper
+    specifies it (``fig3_offroad_paper``, ``fig4_offroad_paper``), while its runs are finished so far."""
+    if r.rs.profile == PAPER_PROFILE or not (Path(r.data_dir) / PAPER_PROFILE).is_dir():
+        return
+    paper_rs = load(r.data_dir, PAPER_PROFILE)
+    panels = [
+        (r.rs, "offroad", f"Off-road, {r.rs.profile} (rock fields)"),
+        (paper_rs, "offroad", f"Off-road, {PAPER_PROFILE}"),
+    ]
+    label = f"{r.label}; {paper_rs.label()}"
+    r.written += save_figure(plot_learning_curves(r.rs, panels=panels), r.out, "fig3_offroad_paper", label)
+    r.written += save_figure(plot_weight_evolution(r.rs, panels=panels), r.out, "fig4_offroad_paper", label)
+
+
 def teacher_signal(r: Report) -> None:
     """The power analysis of the teacher's signal, and beside it that of the off-road task as the paper
     specifies it (its RTW runs get Table I's student for 3 M steps: 200 teacher decisions)."""
@@ -282,6 +297,7 @@ STEPS: list[Callable[[Report], None]] = [
     misspecified_expert,
     fig3_learning_curves,
     fig4_weight_evolution,
+    offroad_paper_figures,
     teacher_signal,
     claims_csv,
     beyond_paper,

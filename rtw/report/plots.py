@@ -131,25 +131,34 @@ ZOOM_FROM = 0.5
 """Fig. 3's inset zooms on the curves after this fraction of training (where they crowd together)."""
 
 
-def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Figure:
+Panel = tuple[ResultSet, str, str]
+"""One panel of Fig. 3 or Fig. 4: a result set, the task shown from it and the panel's title."""
+
+
+def task_panels(rs: ResultSet) -> list[Panel]:
+    """One panel per task of ``rs``, in :func:`_plot_tasks`' order, titled by the task."""
+    return [(rs, task, TASK_LABELS.get(task, task)) for task in _plot_tasks(rs)]
+
+
+def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None, panels: list[Panel] | None = None) -> Figure:
     """Fig. 3: held-out success rate vs environment steps per task; mean over seeds with a 95 % bootstrap band
     (:func:`rtw.analysis.results.bootstrap_band`), MPPI and the heuristic as horizontal levels, the success threshold
     dotted; one legend below the panels.
 
     The steps to the threshold are not drawn (on off-road every method reaches 20 % within the first few
     iterations, so markers pile up on one spot): they are in ``steps_to_threshold.*``. ``hits`` is accepted
-    for callers of the earlier signature and not used.
+    for callers of the earlier signature and not used. ``panels`` (default: :func:`task_panels` of ``rs``)
+    puts tasks of several result sets side by side.
     """
     del hits
-    tasks = _plot_tasks(rs)
-    fig = Figure(figsize=(4.8 * len(tasks), 5.0))
-    axes = fig.subplots(1, len(tasks), squeeze=False)
+    panels = task_panels(rs) if panels is None else panels
+    fig = Figure(figsize=(4.8 * len(panels), 5.0))
+    axes = fig.subplots(1, len(panels), squeeze=False)
     thresholds: list[str] = []
-    for ax, task in zip(axes[0], tasks, strict=True):
-        title = TASK_LABELS.get(task, task)
-        prog = rs.progress[rs.progress["task"] == task] if len(rs.progress) else rs.progress
+    for ax, (panel_rs, task, title) in zip(axes[0], panels, strict=True):
+        prog = panel_rs.progress[panel_rs.progress["task"] == task] if len(panel_rs.progress) else panel_rs.progress
         has_curve = len(prog) and "eval_success_rate" in prog and prog["eval_success_rate"].notna().any()
-        fin = rs.final[rs.final["task"] == task] if len(rs.final) else rs.final
+        fin = panel_rs.final[panel_rs.final["task"] == task] if len(panel_rs.final) else panel_rs.final
         if not has_curve and fin.empty:
             ax.set_title(title, fontsize=11)
             _panel_note(ax, f"no {task} results yet")
@@ -159,7 +168,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
         seeds: list[int] = []
         curves: list[tuple] = []
         max_steps = 0.0
-        for method in rs.methods(task):
+        for method in panel_rs.methods(task):
             color = METHOD_COLORS.get(method, None)
             name = METHOD_LABELS.get(method, method)
             if method in ("mppi", "mppi_local", "heuristic"):  # no training: a level, not a curve
@@ -187,7 +196,8 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None) -> Fig
                 alpha = 0.15 if method in KEY_METHODS else 0.06
                 ax.fill_between(grid, 100 * lo, 100 * hi, color=color, alpha=alpha, lw=0)
         ax.axhline(100 * thr, color="0.45", lw=0.9, ls=(0, (1, 2)), label="success threshold")
-        thresholds.append(f"{100 * thr:.0f} % {'navigation' if task == 'nav' else task}")
+        threshold = f"{100 * thr:.0f} % {'navigation' if task == 'nav' else task}"
+        thresholds += [threshold] if threshold not in thresholds else []
         ax.set_title(f"{title} ({_seed_range(seeds)})" if seeds else title, fontsize=11)
         steps_axis(ax, max_steps)
         ax.set_ylabel("held-out success rate (%)", fontsize=10)
@@ -239,16 +249,16 @@ WEIGHT_SMOOTHING = 30
 """Fig. 4 smooths the weights with a centred running mean over 1/30 of the iterations."""
 
 
-def plot_weight_evolution(rs: ResultSet) -> Figure:
-    """Fig. 4: RTW's auxiliary weights vs environment steps per task (panels in Fig. 3's order), mean over
-    seeds with a 95 % bootstrap CI (:func:`rtw.analysis.results.bootstrap_band`, as Fig. 3), both smoothed with a
-    centred running mean; a dashed line at the expert's weight w = 1."""
-    tasks = _plot_tasks(rs)
-    fig = Figure(figsize=(4.8 * len(tasks), 4.6))
-    axes = fig.subplots(1, len(tasks), squeeze=False)
-    for ax, task in zip(axes[0], tasks, strict=True):
-        title = f"{TASK_LABELS.get(task, task)}: RTW weights"
-        prog = rs.progress
+def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> Figure:
+    """Fig. 4: RTW's auxiliary weights vs environment steps per task (panels in Fig. 3's order, or
+    ``panels``), mean over seeds with a 95 % bootstrap CI (:func:`rtw.analysis.results.bootstrap_band`, as
+    Fig. 3), both smoothed with a centred running mean; a dashed line at the expert's weight w = 1."""
+    panels = task_panels(rs) if panels is None else panels
+    fig = Figure(figsize=(4.8 * len(panels), 4.6))
+    axes = fig.subplots(1, len(panels), squeeze=False)
+    for ax, (panel_rs, task, panel_title) in zip(axes[0], panels, strict=True):
+        title = f"{panel_title}: RTW weights"
+        prog = panel_rs.progress
         prog = prog[(prog["task"] == task) & (prog["method"] == "rtw")] if len(prog) else prog
         if prog.empty:
             ax.set_title(title, fontsize=11)

@@ -20,6 +20,8 @@ ARTEFACTS = {
     "steps_to_threshold": "Environment steps to the success threshold, mean and CI over seeds (not drawn in Fig. 3)",
     "fig3_learning_curves": "Fig. 3: held-out success rate vs environment steps, 95 % CI over seeds",
     "fig4_weight_evolution": "Fig. 4: RTW's auxiliary weights vs environment steps (nav, off-road), 95 % CI",
+    "fig3_offroad_paper": "Fig. 3's off-road panel: the rock fields beside the task as the paper specifies it",
+    "fig4_offroad_paper": "Fig. 4's off-road panel: the rock fields beside the task as the paper specifies it",
     "claims": "Every checked claim with our number and the computed verdict",
     "nav_success_by_difficulty": "Navigation success per map-difficulty band (clearance, tortuosity)",
     "ablations": "RTW teacher ablations (one teacher setting changed each) beside RTW and ER of the same seeds",
