@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from rtw.analysis import results
+from rtw.analysis import results, wrong_expert
 from rtw.report import beyond, landscape, misspecified, readmes, tables
 from rtw.report.claims import claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
@@ -269,6 +269,34 @@ def claims_csv(r: Report) -> None:
     r.shared["claims"] = cl
 
 
+def wrong_expert_choice(r: Report) -> None:
+    """The wrong-expert candidates of each study, scored on ER alone, and the one the declared rule picks."""
+    table = pd.concat([wrong_expert.choose_wrong_expert(r.data_dir, s) for s in wrong_expert.STUDIES.values()])
+    note = (
+        "Each candidate mis-weighting scored by ER alone (never RTW), on the seeds the correct expert's ER has "
+        "too: ER's mean final score with it over ER's with the correct expert. Rule (declared before the runs, "
+        f"`rtw.analysis.wrong_expert`): it hurts if the ratio is at most {wrong_expert.HURT_MAX:g}, leaves ER "
+        f"learning if at least {wrong_expert.LEARN_MIN:g}; of those doing both the lowest ratio is chosen. "
+        "Score: held-out success (nav), the forward term's return per episode (walker).\n\n"
+    )
+    ran = table["ratio"].notna()
+    display = pd.DataFrame(
+        {
+            "Task": table["task"],
+            "Candidate": table["change"],
+            "Result set": "data/" + table["profile"],
+            "Seeds": table["seeds"].replace("", "not run yet"),
+            "ER, wrong expert": table["wrong_er"].map(lambda v: fmt(v, 3)),
+            "ER, correct expert": table["correct_er"].map(lambda v: fmt(v, 3)),
+            "Ratio": table["ratio"].map(lambda v: fmt(v, 2)),
+            "Hurts": [("yes" if h else "no") if run else "–" for h, run in zip(table["hurts"], ran, strict=True)],
+            "Learns": [("yes" if x else "no") if run else "–" for x, run in zip(table["learns"], ran, strict=True)],
+            "Chosen": table["chosen"].map({True: "**chosen**", False: ""}),
+        }
+    )
+    r.written += write_table(r.out, "wrong_expert_choice", table, display, "The wrong expert's choice", r.label, note)
+
+
 def beyond_paper(r: Report) -> None:
     """The verdicts of the studies beyond the paper."""
     bt = beyond.beyond_table(r.data_dir)
@@ -300,6 +328,7 @@ STEPS: list[Callable[[Report], None]] = [
     offroad_paper_figures,
     teacher_signal,
     claims_csv,
+    wrong_expert_choice,
     beyond_paper,
     readme,
 ]

@@ -37,6 +37,7 @@ ARTEFACTS = {
     "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
     "teacher_signal": "The teacher's signal: one decision's effect on success, its reward's noise, transitions needed",
     "teacher_signal_offroad_paper": "The same power analysis for the off-road task as the paper specifies it",
+    "wrong_expert_choice": "The wrong-expert candidates scored on ER alone and the one the declared rule picks",
     "beyond_paper": "Verdicts of the studies beyond the paper (each a comparison of two methods or result sets)",
 }
 
