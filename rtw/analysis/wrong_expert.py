@@ -9,7 +9,12 @@ fraction of the correct expert's ER on the same seeds:
 - it **hurts** if that fraction is at most :data:`HURT_MAX`;
 - it **leaves ER learning** if the fraction is at least :data:`LEARN_MIN`;
 - of the candidates that do both, the one with the lowest fraction is chosen (ties: the first listed).
-  None qualifying chooses none: the candidates, not the rule, are then changed and probed again.
+  None qualifying chooses none: the candidates, not the rule, are then changed and probed again;
+- nothing is chosen before every candidate and the correct expert have every declared seed (a partial
+  sweep would otherwise pick from the candidates that happened to finish first).
+
+The thresholds are compared with a tolerance of :data:`TOLERANCE`, so that a ratio of exactly 0.75 of
+two means of rates (0.7500000000000001 in floating point) counts as 0.75.
 
 The score is the task's primary measure: held-out success for navigation, the forward term's return per
 episode (``primary_return``) for a Gymnasium walker.
@@ -27,6 +32,7 @@ from rtw.analysis.results import final_table
 
 HURT_MAX = 0.75
 LEARN_MIN = 0.25
+TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,8 @@ class WrongExpertStudy:
     correct: str
     candidates: tuple[tuple[str, str], ...]
     """(profile, what it mis-weights), in the order ties are broken."""
+    seeds: tuple[int, ...] = (0, 1)
+    """The seeds every candidate runs (its profile's ``[sweep] seeds``, a test checks) and compares on."""
 
 
 STUDIES: dict[str, WrongExpertStudy] = {
@@ -47,9 +55,9 @@ STUDIES: dict[str, WrongExpertStudy] = {
         "success_rate",
         "quick",
         (
-            ("calibration/nav_wrong_safety_time1", "safety per safe second, x1"),
             ("calibration/nav_wrong_safety_time2", "safety per safe second, x2"),
             ("calibration/nav_wrong_safety_time4", "safety per safe second, x4"),
+            ("calibration/nav_wrong_safety_time6", "safety per safe second, x6"),
         ),
     ),
     "walker": WrongExpertStudy(
@@ -78,35 +86,52 @@ def _er_scores(root: Path, profile: str, task: str, metric: str) -> pd.Series:
     return g.set_index("seed")[metric].astype(float).sort_index()
 
 
+def _status(wrong: pd.Series, correct: pd.Series, seeds: tuple[int, ...]) -> str:
+    missing_wrong = [k for k in seeds if k not in wrong.index]
+    missing_correct = [k for k in seeds if k not in correct.index]
+    if len(missing_wrong) == len(seeds):
+        return "not run yet"
+    if missing_wrong:
+        return "seeds missing: " + " ".join(map(str, missing_wrong))
+    if missing_correct:
+        return "correct expert's ER missing seeds: " + " ".join(map(str, missing_correct))
+    if not correct.loc[list(seeds)].mean() > 0:
+        return "correct expert's ER scores 0: no ratio"
+    return "ok"
+
+
 def choose_wrong_expert(data_dir: str | Path, study: WrongExpertStudy) -> pd.DataFrame:
-    """One row per candidate: its seeds (those the correct ER has too), ER's mean score with it and with the
-    correct expert on those seeds, their ratio, ``hurts``, ``learns`` and ``chosen`` (at most one row)."""
+    """One row per candidate: ``status`` (``ok`` once it and the correct expert have every declared seed),
+    ER's mean score with it and with the correct expert on the declared seeds, their ratio, ``hurts``,
+    ``learns`` and ``chosen`` (at most one row, and none until every candidate's status is ``ok``)."""
     root = Path(data_dir)
     correct = _er_scores(root, study.correct, study.task, study.metric)
     rows = []
     for profile, change in study.candidates:
         wrong = _er_scores(root, profile, study.task, study.metric)
-        seeds = sorted(set(wrong.index) & set(correct.index))
-        w = float(wrong.loc[seeds].mean()) if seeds else np.nan
-        c = float(correct.loc[seeds].mean()) if seeds else np.nan
-        ratio = w / c if seeds and c > 0 else np.nan
+        status = _status(wrong, correct, study.seeds)
+        ok = status == "ok"
+        w = float(wrong.loc[list(study.seeds)].mean()) if ok else np.nan
+        c = float(correct.loc[list(study.seeds)].mean()) if ok else np.nan
+        ratio = w / c if ok else np.nan
         rows.append(
             {
                 "task": study.task,
                 "profile": profile,
                 "change": change,
                 "metric": study.metric,
-                "seeds": " ".join(map(str, seeds)),
+                "seeds": " ".join(map(str, study.seeds)),
+                "status": status,
                 "wrong_er": w,
                 "correct_er": c,
                 "ratio": ratio,
-                "hurts": bool(np.isfinite(ratio) and ratio <= HURT_MAX),
-                "learns": bool(np.isfinite(ratio) and ratio >= LEARN_MIN),
+                "hurts": bool(ok and ratio <= HURT_MAX + TOLERANCE),
+                "learns": bool(ok and ratio >= LEARN_MIN - TOLERANCE),
             }
         )
     table = pd.DataFrame(rows)
     table["chosen"] = False
-    ok = table[table["hurts"] & table["learns"]]
-    if len(ok):
-        table.loc[ok["ratio"].idxmin(), "chosen"] = True
+    qualify = table[table["hurts"] & table["learns"]]
+    if table["status"].eq("ok").all() and len(qualify):
+        table.loc[qualify["ratio"].idxmin(), "chosen"] = True
     return table

@@ -1,9 +1,12 @@
 """Verdicts of the studies beyond the paper (``figures/README.md``, "Beyond the paper"): each a comparison of
-one method of one result set with another on the same task, final held-out success, the difference of the
-means over seeds with its 95 % bootstrap CI (independent resampling, as Table II's RTW - ER).
+one method of one result set with another on the same task, on the seeds both sides have, by the task's
+primary measure (held-out success for the paper's tasks; the forward term's return per episode,
+``primary_return``, for a Gymnasium walker, whose "success" only means it did not fall): the difference of
+the means over those seeds with its 95 % bootstrap CI (independent resampling, as Table II's RTW - ER).
 
 A study that has not been run (no runs of either side in ``data/``) is listed as such, not left out, so
-the README says what is still open. Success rates are fractions in [0, 1]; differences are shown in points.
+the README says what is still open. Success rates are fractions in [0, 1] (differences shown in points);
+returns are per episode.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import pandas as pd
 
 from rtw.analysis import results
 
-BEYOND_VERDICTS = ("better", "worse", "no difference detected", "too few seeds", "not run yet")
+BEYOND_VERDICTS = ("better", "worse", "no difference detected", "too few seeds", "no common seeds yet", "not run yet")
 MIN_SEEDS = 3
 """Seeds each side needs for a verdict: with fewer the bootstrap CI of a mean over seeds is too narrow to
 mean anything (one seed has none)."""
@@ -33,13 +36,15 @@ class Side:
 
 @dataclass(frozen=True)
 class Comparison:
-    """``a`` minus ``b`` on ``task``; ``note`` says what else differs between the two."""
+    """``a`` minus ``b`` on ``task`` by ``metric`` (a summary key of ``eval.json``); ``note`` says what else
+    differs between the two."""
 
     study: str
     task: str
     a: Side
     b: Side
     note: str = ""
+    metric: str = "success_rate"
 
 
 SIGNAL = Side("ablations/nav_rtw_signal", "rtw", "RTW, centred weights (fixed bootstrap)")
@@ -67,19 +72,45 @@ COMPARISONS: tuple[Comparison, ...] = (
         Side("offroad_paper", "er", "ER"),
         "the sweep is in progress: the seeds finished so far",
     ),
-    Comparison("Walker2d-v5, the env's own terms", "walker", Side("walker", "rtw", "RTW"), Side("walker", "er", "ER")),
+    Comparison(
+        "Walker2d-v5, the env's own terms",
+        "walker",
+        Side("walker", "rtw", "RTW"),
+        Side("walker", "er", "ER"),
+        metric="primary_return",
+    ),
 )
 """The studies beyond the paper, in the order the README lists them."""
 
 
-def _success(root: Path, side: Side, task: str) -> np.ndarray:
+def _scores(root: Path, side: Side, task: str, metric: str) -> pd.Series:
+    """``metric`` per seed of ``side``'s finished runs of ``task`` (empty if none)."""
     if not (root / side.profile).is_dir():
-        return np.zeros(0)
+        return pd.Series(dtype=float)
     fin = results.final_table(root, side.profile)
-    if fin.empty:
-        return np.zeros(0)
+    if fin.empty or metric not in fin:
+        return pd.Series(dtype=float)
     g = fin[(fin["task"] == task) & (fin["method"] == side.method)]
-    return g.sort_values("seed")["success_rate"].to_numpy(float)
+    return g.set_index("seed")[metric].astype(float).sort_index()
+
+
+def source_folders(data_dir: str | Path, table: pd.DataFrame) -> list[Path]:
+    """The run folders :func:`beyond_table` compared (both sides, the common seeds of each row)."""
+    root = Path(data_dir)
+    return [
+        root / profile / task / method / f"seed{seed}"
+        for task, seeds, *sides in zip(
+            table["task"],
+            table["seeds"],
+            table["a_profile"],
+            table["a_method"],
+            table["b_profile"],
+            table["b_method"],
+            strict=True,
+        )
+        for profile, method in (sides[:2], sides[2:])
+        for seed in str(seeds).split()
+    ]
 
 
 def verdict(diff: float, low: float, high: float) -> str:
@@ -91,70 +122,100 @@ def verdict(diff: float, low: float, high: float) -> str:
     return "no difference detected" if np.isfinite(diff) else "not run yet"
 
 
-def _verdict(d: tuple[float, float, float], n_a: int, n_b: int) -> str:
-    if not (n_a and n_b):
-        return "not run yet"
-    return verdict(*d) if min(n_a, n_b) >= MIN_SEEDS else "too few seeds"
+def _verdict(d: tuple[float, float, float], n: int, ran: bool) -> str:
+    if not n:
+        return "no common seeds yet" if ran else "not run yet"
+    return verdict(*d) if n >= MIN_SEEDS else "too few seeds"
 
 
 def beyond_table(data_dir: str | Path, comparisons: tuple[Comparison, ...] = COMPARISONS) -> pd.DataFrame:
-    """One row per comparison: seeds and mean success of each side, ``diff`` (``a - b``) with its CI, and
-    the verdict (:data:`BEYOND_VERDICTS`: ``not run yet`` while either side has no finished run, ``too few
-    seeds`` while one has fewer than :data:`MIN_SEEDS`)."""
+    """One row per comparison, on the seeds both sides have (``seeds``, ``n_seeds``): each side's mean
+    ``metric``, ``diff`` (``a - b``) with its CI, and the verdict (:data:`BEYOND_VERDICTS`: ``not run yet``
+    while a side has no finished run, ``too few seeds`` under :data:`MIN_SEEDS` common ones). ``note`` adds
+    when both sides sit at 0 on every seed: then there is nothing to compare."""
     root = Path(data_dir)
     rows = []
     for c in comparisons:
-        a, b = _success(root, c.a, c.task), _success(root, c.b, c.task)
-        d = results.diff_ci(a, b) if a.size and b.size else (np.nan, np.nan, np.nan)
+        sa, sb = _scores(root, c.a, c.task, c.metric), _scores(root, c.b, c.task, c.metric)
+        seeds = sorted(set(sa.index) & set(sb.index))
+        a, b = sa.loc[seeds].to_numpy(float), sb.loc[seeds].to_numpy(float)
+        d = results.diff_ci(a, b) if seeds else (np.nan, np.nan, np.nan)
+        floor = bool(seeds) and not (a.any() or b.any())
+        note = "; ".join(n for n in (c.note, "both 0 on every seed: nothing to compare" if floor else "") if n)
         rows.append(
             {
                 "study": c.study,
                 "task": c.task,
+                "metric": c.metric,
+                "seeds": " ".join(map(str, seeds)),
+                "n_seeds": len(seeds),
                 "a": c.a.label,
                 "a_profile": c.a.profile,
-                "a_seeds": a.size,
-                "a_success": float(a.mean()) if a.size else np.nan,
+                "a_method": c.a.method,
+                "a_mean": float(a.mean()) if seeds else np.nan,
                 "b": c.b.label,
                 "b_profile": c.b.profile,
-                "b_seeds": b.size,
-                "b_success": float(b.mean()) if b.size else np.nan,
+                "b_method": c.b.method,
+                "b_mean": float(b.mean()) if seeds else np.nan,
                 "diff": d[0],
                 "diff_ci_low": d[1],
                 "diff_ci_high": d[2],
-                "verdict": _verdict(d, a.size, b.size),
-                "note": c.note,
+                "verdict": _verdict(d, len(seeds), bool(len(sa) and len(sb))),
+                "note": note,
             }
         )
     return pd.DataFrame(rows)
 
 
-SIDE_COLUMNS = ("", "_profile", "_seeds", "_success")
-
-
-def _pts(x: float) -> str:
-    return "–" if not np.isfinite(x) else f"{100 * x:+.1f}"
+def _value(x: float, metric: str, signed: bool = False) -> str:
+    """A success fraction as percent (points when ``signed``), a return as it is."""
+    if not np.isfinite(x):
+        return "–"
+    if metric == "success_rate":
+        return f"{100 * x:+.1f}" if signed else f"{100 * x:.1f} %"
+    return f"{x:+.0f}" if signed else f"{x:.0f}"
 
 
 def beyond_display(table: pd.DataFrame) -> pd.DataFrame:
-    """The README's table: the comparison, both sides' success (% and seeds), the difference in points."""
-
-    def side(label: str, profile: str, n: int, s: float) -> str:
-        seeds = f"{n} seed" + ("s" if n != 1 else "")
-        return f"{label} (data/{profile}): " + (f"{100 * s:.1f} % ({seeds})" if n else "no runs")
-
+    """The README's table: the comparison and measure, the common seeds, both sides' means, A − B with its CI
+    (points of success, or the return's units), the verdict and its note."""
+    diffs = []
+    for r in table.itertuples(index=False):
+        if not np.isfinite(r.diff):
+            diffs.append("–")
+            continue
+        ci = (
+            ""
+            if r.verdict == "too few seeds"
+            else (f" [{_value(r.diff_ci_low, r.metric, True)}, {_value(r.diff_ci_high, r.metric, True)}]")
+        )
+        diffs.append(_value(r.diff, r.metric, True) + ci)
     return pd.DataFrame(
         {
             "Study": table["study"],
-            "A": [side(*r) for r in zip(*(table[f"a{k}"] for k in SIDE_COLUMNS), strict=True)],
-            "B": [side(*r) for r in zip(*(table[f"b{k}"] for k in SIDE_COLUMNS), strict=True)],
-            "A − B, points [95 % CI]": [
-                "–"
-                if not np.isfinite(d)
-                else f"{_pts(d)}" + ("" if v == "too few seeds" else f" [{_pts(lo)}, {_pts(hi)}]")
-                for d, lo, hi, v in zip(
-                    table["diff"], table["diff_ci_low"], table["diff_ci_high"], table["verdict"], strict=True
-                )
+            "Measure": table["metric"].map(MEASURES).fillna(table["metric"]),
+            "A": [f"{x} (data/{p})" for x, p in zip(table["a"], table["a_profile"], strict=True)],
+            "B": [f"{x} (data/{p})" for x, p in zip(table["b"], table["b_profile"], strict=True)],
+            "Seeds (both)": table["seeds"].replace("", "–"),
+            "A, B": [
+                f"{_value(a, m)}, {_value(b, m)}"
+                for a, b, m in zip(table["a_mean"], table["b_mean"], table["metric"], strict=True)
             ],
+            "A − B [95 % CI]": diffs,
             "Verdict": [v + (f" ({n})" if n else "") for v, n in zip(table["verdict"], table["note"], strict=True)],
         }
     )
+
+
+MEASURES = {"success_rate": "held-out success", "primary_return": "forward return per episode"}
+"""The measure's name in the README's table."""
+
+
+NOTE = (
+    "Studies this project added (issues 22, 25, 26; `docs/decisions.md`), each A minus B on the seeds both "
+    "sides have, by the task's primary measure (held-out success; on Walker2d the forward term's return per "
+    "episode), 95 % bootstrap CI over those seeds (independent resampling). Verdict: *better* / *worse* when "
+    f"the CI excludes 0, else *no difference detected*, given {MIN_SEEDS} common seeds at least (else *too few "
+    "seeds*); *not run yet* while a side has no finished run (`rtw.report.beyond`).\n\n"
+)
+"""What the table shows and the rule of its verdicts (``beyond_paper.md`` and ``figures/README.md``)."""
