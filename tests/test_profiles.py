@@ -66,18 +66,22 @@ def test_extends_errors_name_the_problem(tmp_path):
         load_profile(tmp_path / "c.toml")
 
 
-def test_ablation_profiles_change_one_teacher_setting_of_quick():
-    quick = load_profile("quick").run_config("nav", "rtw", 0)
+def test_ablation_profiles_change_one_teacher_setting_of_their_base():
+    """Each teacher ablation is its base profile (quick on navigation, offroad_paper off-road) with one
+    teacher setting changed, on one task."""
     files = sorted((Path(PROFILES_DIR) / "ablations").glob("*.toml"))
     assert files
     for f in files:
         p = load_profile(f)
-        cfg = p.run_config("nav", "rtw", 0)
-        changed = [k for k, v in vars(cfg.teacher).items() if v != getattr(quick.teacher, k)]
+        (task,) = p.tasks
+        base = load_profile({"nav": "quick", "offroad": "offroad_paper"}[task]).run_config(task, "rtw", 0)
+        cfg = p.run_config(task, "rtw", 0)
+        changed = [k for k, v in vars(cfg.teacher).items() if v != getattr(base.teacher, k)]
         if "reward" in changed:  # another teacher reward comes with the scale that puts it on the same size
             changed.remove("reward_scale")
         assert len(changed) == 1, (f.name, changed)
-        assert cfg.student == quick.student and cfg.total_timesteps == quick.total_timesteps
+        assert cfg.student == base.student and cfg.total_timesteps == base.total_timesteps
+        assert cfg.env == base.env, f.name
 
 
 def test_landscape_profiles_differ_from_quick_in_exactly_the_weights():

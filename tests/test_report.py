@@ -494,3 +494,15 @@ def test_offroad_panels_of_two_result_sets_side_by_side(tmp_path: Path) -> None:
         "as the paper: RTW weights (1 seed)",
     ]
     assert len(task_panels(r.rs)) == 2  # nav and off-road of the shown set: Fig. 3 as before
+
+
+def test_an_ablation_of_another_base_profile_is_not_set_beside_this_ones_rtw(tmp_path: Path) -> None:
+    """offroad_rtw_signal extends offroad_paper (another student and budget): the quick set's ablation table
+    leaves it out instead of calling its difference to quick's RTW an ablation."""
+    from rtw.report.tables import ablation_table
+
+    data = make_fixture(tmp_path / "data")
+    rng = np.random.default_rng(2)
+    _write_run(data / "ablations" / "offroad_rtw_signal" / "offroad" / "rtw" / "seed0", "offroad", "rtw", 0, rng)
+    table = ablation_table(data, "quick")
+    assert "offroad_rtw_signal" not in set(table["variant"]) and "nav_rtw_updates5" in set(table["variant"])

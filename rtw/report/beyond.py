@@ -48,6 +48,7 @@ class Comparison:
 
 
 SIGNAL = Side("ablations/nav_rtw_signal", "rtw", "RTW, centred weights (fixed bootstrap)")
+OFFROAD_SIGNAL = Side("ablations/offroad_rtw_signal", "rtw", "RTW, centred weights")
 QUICK_RTW_NOTE = "the quick RTW runs predate the teacher's bootstrap fix: the difference holds both changes"
 COMPARISONS: tuple[Comparison, ...] = (
     Comparison("A teacher with a fair chance (nav)", "nav", SIGNAL, Side("quick", "er", "ER")),
@@ -71,6 +72,14 @@ COMPARISONS: tuple[Comparison, ...] = (
         Side("offroad_paper", "rtw", "RTW"),
         Side("offroad_paper", "er", "ER"),
         "the sweep is in progress: the seeds finished so far",
+    ),
+    *(
+        Comparison("A teacher with a fair chance (off-road as the paper specifies it)", "offroad", OFFROAD_SIGNAL, b)
+        for b in (
+            Side("offroad_paper", "er", "ER"),
+            Side("offroad_paper", "half", "w = 0.5"),
+            Side("offroad_paper", "rtw", "RTW, paper's teacher (fixed bootstrap)"),
+        )
     ),
     Comparison(
         "Walker2d-v5, the env's own terms",
