@@ -525,3 +525,36 @@ def test_no_job_starts_once_a_stop_is_requested(tmp_path):
     assert experiments.interrupted_line("nav/er/seed0", {"iterations": 5, "n_iterations": 64}) == (
         "nav/er/seed0 at iteration 5/64"
     )
+
+
+def test_status_shows_steps_done_and_the_cpu_hours_left(tmp_path, capsys):
+    """A partial run's steps come from its progress.csv; the hours left are the finished runs' CPU seconds
+    per step times the steps left of every unfinished training run of a task with a finished one."""
+    from rtw.cli import main
+    from rtw.sweep import plan
+    from rtw.sweep.profiles import load_profile
+
+    total = load_profile("smoke").run_config("tiny", "er", 0).total_timesteps
+    done = Job("tiny", "er", 0).folder(tmp_path, "smoke")
+    done.mkdir(parents=True)
+    (done / "eval.json").write_text("{}")
+    (done / "progress.csv").write_text(f"iteration,timesteps,cpu_s\n0,{total // 2},1.0\n1,{total},36.0\n")
+    partial = Job("tiny", "rr", 0).folder(tmp_path, "smoke")
+    partial.mkdir(parents=True)
+    (partial / "progress.csv").write_text(f"iteration,timesteps,cpu_s\n0,{total // 4},0.5\n")
+    rows = plan.status("smoke", tmp_path, None)
+    progress = plan.job_progress("smoke", rows, tmp_path, None)
+    assert progress[Job("tiny", "rr", 0)] == plan.JobProgress(total // 4, total)
+    assert Job("tiny", "er", 0) not in progress and progress[Job("tiny", "rtw", 0)].done_steps == 0
+    rates = plan.cpu_per_step("smoke", rows, tmp_path, None)
+    assert rates == {"tiny": pytest.approx(36.0 / total)}
+    tiny_left = [p for j, p in progress.items() if j.task == "tiny"]
+    hours, unknown = plan.cpu_hours_left(progress, rates)
+    steps_left = sum(p.total_steps - p.done_steps for p in tiny_left)
+    assert hours == pytest.approx(36.0 / total * steps_left / 3600)
+    assert unknown == len(progress) - len(tiny_left)  # nav and off-road: no finished run to time them by
+    (tmp_path / "data").mkdir()
+    assert main(["status", "--profile", "smoke", "--out", str(tmp_path), "--data", str(tmp_path / "data")]) == 0
+    out = capsys.readouterr().out
+    assert f"partial      tiny/rr/seed0  {total // 4 / 1e3:.0f}k/{total / 1e3:.0f}k steps" in out
+    assert "training left: ~" in out and f"(+ {unknown} training runs of tasks with no finished run" in out

@@ -81,6 +81,7 @@ def _sweep(args: argparse.Namespace) -> int:
 def _status(args: argparse.Namespace) -> int:
     """``rtw status``: the state of every run of the profiles, one line each, then the counts."""
     from rtw.sweep import plan, profiles
+    from rtw.sweep.progress import format_steps
 
     data = args.data
     if data is None:
@@ -89,12 +90,25 @@ def _status(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"--data {data}: no such folder (the committed results to count)")
     names = profiles.profile_names(args.profile)
     counts: dict[str, int] = {}
+    hours, unknown = 0.0, 0
     for name in names:
         prefix = f"{profiles.load_profile(name).name}: " if len(names) > 1 else ""
-        for job, state in plan.status(name, args.out, data):
+        rows = plan.status(name, args.out, data)
+        progress = plan.job_progress(name, rows, args.out, data)
+        for job, state in rows:
             counts[state] = counts.get(state, 0) + 1
-            print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}")
+            p = progress.get(job)
+            steps = f"  {format_steps(p.done_steps)}/{format_steps(p.total_steps)} steps" if p and p.done_steps else ""
+            print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}{steps}")
+        h, u = plan.cpu_hours_left(progress, plan.cpu_per_step(name, rows, args.out, data))
+        hours, unknown = hours + h, unknown + u
     print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
+    if hours:  # at least one task has a finished run to time the rest by
+        rest = f" (+ {unknown} training runs of tasks with no finished run to time)" if unknown else ""
+        print(
+            f"training left: ~{hours:.1f} CPU-hours at the CPU time per step of the finished runs{rest}; "
+            "evaluations and proxies not counted"
+        )
     legend = {
         "committed": f"committed: its result is in {data}/ (a sweep into {args.out}/ trains it again)",
         "parked": "parked: the next rtw sweep resumes it from its checkpoint",

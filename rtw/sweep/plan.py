@@ -3,6 +3,9 @@ copied back in, committed ones left out on request; and the state of every job (
 
 from __future__ import annotations
 
+import csv
+import math
+import statistics
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -131,3 +134,76 @@ def status(profile_name: str, out: str | Path = "runs", data: str | Path | None 
                 state = "committed"
         rows.append((j, state))
     return rows
+
+
+@dataclass(frozen=True)
+class JobProgress:
+    """How far a training job of :func:`status` is: ``done_steps`` of ``total_steps`` environment steps
+    (``progress.csv``'s last row, in ``out`` or, if parked, in ``<data>/_inflight``)."""
+
+    done_steps: int
+    total_steps: int
+
+
+def _last_row(folder: Path) -> dict[str, str]:
+    path = folder / "progress.csv"
+    if not path.exists():
+        return {}
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return rows[-1] if rows else {}
+
+
+def _float(text: str | None) -> float:
+    try:
+        return float(text) if text else float("nan")
+    except ValueError:
+        return float("nan")
+
+
+def job_progress(
+    profile_name: str, rows: list[tuple[Job, str]], out: str | Path = "runs", data: str | Path | None = "data"
+) -> dict[Job, JobProgress]:
+    """:class:`JobProgress` of every training job of ``rows`` (:func:`status`'s) that is not finished."""
+    profile = load_profile(profile_name)
+    result = {}
+    for job, state in rows:
+        if job.kind != "train" or state in ("done", "committed"):
+            continue
+        total = profile.run_config(job.task, job.method, job.seed).total_timesteps
+        folder = job.folder(Path(out), profile.result_set)
+        if state.startswith("parked") and data is not None:
+            folder = job.folder(Path(data) / INFLIGHT, profile.result_set)
+        steps = _float(_last_row(folder).get("timesteps"))
+        result[job] = JobProgress(int(steps) if math.isfinite(steps) else 0, total)
+    return result
+
+
+def cpu_per_step(
+    profile_name: str, rows: list[tuple[Job, str]], out: str | Path, data: str | Path | None
+) -> dict[str, float]:
+    """Per task, the median CPU seconds per environment step of ``rows``' finished training runs (``cpu_s``
+    over ``timesteps`` of their last ``progress.csv`` row, in ``out`` or committed in ``data``)."""
+    profile = load_profile(profile_name)
+    rates: dict[str, list[float]] = {}
+    for job, state in rows:
+        if job.kind != "train" or state not in ("done", "committed"):
+            continue
+        root = Path(out) if state == "done" else Path(data or "data")
+        last = _last_row(job.folder(root, profile.result_set))
+        cpu, steps = _float(last.get("cpu_s")), _float(last.get("timesteps"))
+        if math.isfinite(cpu) and steps > 0:
+            rates.setdefault(job.task, []).append(cpu / steps)
+    return {task: float(statistics.median(r)) for task, r in rates.items()}
+
+
+def cpu_hours_left(progress: dict[Job, JobProgress], rates: dict[str, float]) -> tuple[float, int]:
+    """CPU hours the unfinished training jobs still need at ``rates`` (CPU-s per step, per task), and how
+    many of them have no measured rate (not counted)."""
+    hours, unknown = 0.0, 0
+    for job, p in progress.items():
+        if job.task in rates:
+            hours += rates[job.task] * max(p.total_steps - p.done_steps, 0) / 3600
+        else:
+            unknown += 1
+    return hours, unknown

@@ -50,7 +50,7 @@ class InFlight:
         if self.timesteps is None or not self.total_timesteps:
             return text + f"evaluating, {self.elapsed_s / 60:.1f} min"
         frac = self.timesteps / self.total_timesteps
-        text += f"{_steps(self.timesteps)}/{_steps(self.total_timesteps)} steps ({100 * frac:.0f} %)"
+        text += f"{format_steps(self.timesteps)}/{format_steps(self.total_timesteps)} steps ({100 * frac:.0f} %)"
         if self.success is not None:
             text += f", success {self.success:.2f}"
         if self.held_out is not None:
@@ -62,7 +62,8 @@ class InFlight:
         return text
 
 
-def _steps(n: int) -> str:
+def format_steps(n: int) -> str:
+    """``1.23M`` or ``456k`` environment steps."""
     return f"{n / 1e6:.2f}M" if n >= 1e6 else f"{n / 1e3:.0f}k"
 
 
