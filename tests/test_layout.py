@@ -146,6 +146,7 @@ TORCH_FREE = (
     "rtw.analysis.results",
     "rtw.analysis.teacher_signal",
     "rtw.analysis.calibration",
+    "rtw.analysis.wrong_expert",
     "rtw.runs.config",
     "rtw.sweep.profiles",
     "rtw.runs.files",
