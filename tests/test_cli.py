@@ -213,9 +213,10 @@ def test_status_of_a_profile_folder_lists_every_profile_s_runs(tmp_path, capsys,
     assert len(names) >= 6 and all(Path(n).parent.name == "landscape" and Path(n).is_absolute() for n in names)
     code, out, _ = run(["status", "--profile", "landscape", "--out", "runs"], capsys)  # no data/ here: none counted
     lines = out.splitlines()
-    assert code == 0 and lines[-1] == f"missing={5 * len(names)}"
+    assert code == 0 and lines[-2] == f"missing={5 * len(names)}"
+    assert lines[-1].startswith(f"training left: {5 * len(names)} runs, not timed;")  # no finished run to time by
     assert "missing      nav_landscape_c0_p0_s1: nav/er/seed0" in lines
-    assert {line.split(": ")[0].split()[-1] for line in lines[:-1]} == {Path(n).stem for n in names}
+    assert {line.split(": ")[0].split()[-1] for line in lines[:-2]} == {Path(n).stem for n in names}
 
 
 def test_sweep_skip_committed_trains_and_counts_only_what_data_lacks(tmp_path, capsys):

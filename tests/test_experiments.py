@@ -528,11 +528,12 @@ def test_no_job_starts_once_a_stop_is_requested(tmp_path):
 
 
 def test_status_shows_steps_done_and_the_cpu_hours_left(tmp_path, capsys):
-    """A partial run's steps come from its progress.csv; the hours left are the finished runs' CPU seconds
-    per step times the steps left of every unfinished training run of a task with a finished one."""
+    """A partial run's steps come from its progress.csv, a parked one's from its parked copy, a stale parked
+    one counts 0; the hours left are the finished runs' CPU seconds per step (pooled over the runs of the same
+    task, student and env) times the steps left."""
     from rtw.cli import main
     from rtw.sweep import plan
-    from rtw.sweep.profiles import load_profile
+    from rtw.sweep.parking import INFLIGHT
 
     total = load_profile("smoke").run_config("tiny", "er", 0).total_timesteps
     done = Job("tiny", "er", 0).folder(tmp_path, "smoke")
@@ -544,17 +545,32 @@ def test_status_shows_steps_done_and_the_cpu_hours_left(tmp_path, capsys):
     (partial / "progress.csv").write_text(f"iteration,timesteps,cpu_s\n0,{total // 4},0.5\n")
     rows = plan.status("smoke", tmp_path, None)
     progress = plan.job_progress("smoke", rows, tmp_path, None)
-    assert progress[Job("tiny", "rr", 0)] == plan.JobProgress(total // 4, total)
+    assert (progress[Job("tiny", "rr", 0)].done_steps, progress[Job("tiny", "rr", 0)].total_steps) == (
+        total // 4,
+        total,
+    )
     assert Job("tiny", "er", 0) not in progress and progress[Job("tiny", "rtw", 0)].done_steps == 0
-    rates = plan.cpu_per_step("smoke", rows, tmp_path, None)
-    assert rates == {"tiny": pytest.approx(36.0 / total)}
+    rates = plan.cpu_rates("smoke", rows, tmp_path, None)
+    key = progress[Job("tiny", "rr", 0)].rate_key
+    assert rates == {key: [pytest.approx(36.0 / total)]} and progress[Job("tiny", "rtw", 0)].rate_key == key
     tiny_left = [p for j, p in progress.items() if j.task == "tiny"]
     hours, unknown = plan.cpu_hours_left(progress, rates)
     steps_left = sum(p.total_steps - p.done_steps for p in tiny_left)
     assert hours == pytest.approx(36.0 / total * steps_left / 3600)
     assert unknown == len(progress) - len(tiny_left)  # nav and off-road: no finished run to time them by
-    (tmp_path / "data").mkdir()
-    assert main(["status", "--profile", "smoke", "--out", str(tmp_path), "--data", str(tmp_path / "data")]) == 0
+    data = tmp_path / "data"
+    parked = Job("tiny", "rtw", 0).folder(data / INFLIGHT, "smoke")
+    parked.mkdir(parents=True)
+    (parked / "progress.csv").write_text(f"iteration,timesteps\n0,{total // 2}\n")
+    states = {j: "parked" if j == Job("tiny", "rtw", 0) else s for j, s in rows}
+    again = plan.job_progress("smoke", list(states.items()), tmp_path, data)
+    assert again[Job("tiny", "rtw", 0)].done_steps == total // 2
+    states[Job("tiny", "rtw", 0)] = "parked-stale"  # a sweep does not resume it: it starts over
+    assert plan.job_progress("smoke", list(states.items()), tmp_path, data)[Job("tiny", "rtw", 0)].done_steps == 0
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["status", "--profile", "smoke", "--out", str(tmp_path), "--data", str(empty)]) == 0
     out = capsys.readouterr().out
     assert f"partial      tiny/rr/seed0  {total // 4 / 1e3:.0f}k/{total / 1e3:.0f}k steps" in out
-    assert "training left: ~" in out and f"(+ {unknown} training runs of tasks with no finished run" in out
+    assert f"training left: {len(progress)} runs, ~" in out
+    assert f"(+ {unknown} runs with no finished run of the same task and student" in out

@@ -506,3 +506,4 @@ def test_an_ablation_of_another_base_profile_is_not_set_beside_this_ones_rtw(tmp
     _write_run(data / "ablations" / "offroad_rtw_signal" / "offroad" / "rtw" / "seed0", "offroad", "rtw", 0, rng)
     table = ablation_table(data, "quick")
     assert "offroad_rtw_signal" not in set(table["variant"]) and "nav_rtw_updates5" in set(table["variant"])
+    assert set(table["task"]) == {"nav"}  # nor reference rows of quick's off-road runs for it

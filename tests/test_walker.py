@@ -111,8 +111,8 @@ def test_the_walker_profile_is_rl_zoo3s_ppo_at_its_budget(tmp_path):
 def test_status_lists_the_walker_sweep(tmp_path, capsys):
     assert main(["status", "--profile", "walker", "--out", str(tmp_path), "--data", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[-1] == "missing=20"
-    assert {line.split()[1] for line in lines[:-1]} == {
+    assert lines[-2] == "missing=20" and lines[-1].startswith("training left: 20 runs, not timed")
+    assert {line.split()[1] for line in lines[:-2]} == {
         f"walker/{m}/seed{s}" for m in ("er", "rtw", "rr", "primary_only") for s in range(5)
     }
 

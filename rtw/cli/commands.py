@@ -90,25 +90,31 @@ def _status(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"--data {data}: no such folder (the committed results to count)")
     names = profiles.profile_names(args.profile)
     counts: dict[str, int] = {}
-    hours, unknown = 0.0, 0
+    progress: dict = {}
+    rates: dict[str, list[float]] = {}
     for name in names:
         prefix = f"{profiles.load_profile(name).name}: " if len(names) > 1 else ""
         rows = plan.status(name, args.out, data)
-        progress = plan.job_progress(name, rows, args.out, data)
+        mine = plan.job_progress(name, rows, args.out, data)
         for job, state in rows:
             counts[state] = counts.get(state, 0) + 1
-            p = progress.get(job)
+            p = mine.get(job)
             steps = f"  {format_steps(p.done_steps)}/{format_steps(p.total_steps)} steps" if p and p.done_steps else ""
             print(f"{state:12s} {prefix}{job.task}/{job.method}/seed{job.seed}{steps}")
-        h, u = plan.cpu_hours_left(progress, plan.cpu_per_step(name, rows, args.out, data))
-        hours, unknown = hours + h, unknown + u
+        progress.update({(name, job): p for job, p in mine.items()})
+        for key, r in plan.cpu_rates(name, rows, args.out, data).items():  # pooled over the profiles named
+            rates.setdefault(key, []).extend(r)
     print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
-    if hours:  # at least one task has a finished run to time the rest by
-        rest = f" (+ {unknown} training runs of tasks with no finished run to time)" if unknown else ""
-        print(
-            f"training left: ~{hours:.1f} CPU-hours at the CPU time per step of the finished runs{rest}; "
-            "evaluations and proxies not counted"
+    hours, unknown = plan.cpu_hours_left(progress, rates)
+    if hours or unknown:
+        timed = f"~{hours:.1f} CPU-hours at the CPU time per step of the finished runs" if hours else "not timed"
+        rest = (
+            f" (+ {unknown} runs with no finished run of the same task and student to time them)"
+            if hours and unknown
+            else ""
         )
+        n = len(progress)
+        print(f"training left: {n} runs, {timed}{rest}; final evaluations and proxies not counted")
     legend = {
         "committed": f"committed: its result is in {data}/ (a sweep into {args.out}/ trains it again)",
         "parked": "parked: the next rtw sweep resumes it from its checkpoint",

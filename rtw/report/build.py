@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from rtw.analysis import results, wrong_expert
+from rtw.analysis import results
 from rtw.report import beyond, landscape, misspecified, tables
 from rtw.report.claims import claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt, markdown_table, write_table
@@ -271,44 +271,11 @@ def claims_csv(r: Report) -> None:
 
 def wrong_expert_choice(r: Report) -> None:
     """The wrong-expert candidates of each study, scored on ER alone, and the one the declared rule picks."""
-    studies = wrong_expert.STUDIES.values()
-    table = pd.concat([wrong_expert.choose_wrong_expert(r.data_dir, s) for s in studies], ignore_index=True)
-    note = (
-        "Each candidate mis-weighting scored by ER alone (never RTW), on the seeds the correct expert's ER has "
-        "too: ER's mean final score with it over ER's with the correct expert. Rule (declared before the runs, "
-        f"`rtw.analysis.wrong_expert`): it hurts if the ratio is at most {wrong_expert.HURT_MAX:g}, leaves ER "
-        f"learning if at least {wrong_expert.LEARN_MIN:g}; of those doing both the lowest ratio is chosen, once "
-        "every candidate and the correct expert have every declared seed. Score: held-out success (nav), the "
-        "forward term's return per episode (walker). The correct expert's ER runs are the result set's own "
-        "(their commits may be older than the candidates').\n\n"
-    )
-    ran = table["ratio"].notna()
-    display = pd.DataFrame(
-        {
-            "Task": table["task"],
-            "Candidate": table["change"],
-            "Result set": "data/" + table["profile"],
-            "Seeds": table["seeds"],
-            "Status": table["status"],
-            "ER, wrong expert": table["wrong_er"].map(lambda v: fmt(v, 3)),
-            "ER, correct expert": table["correct_er"].map(lambda v: fmt(v, 3)),
-            "Ratio": table["ratio"].map(lambda v: fmt(v, 2)),
-            "Hurts": [("yes" if h else "no") if run else "–" for h, run in zip(table["hurts"], ran, strict=True)],
-            "Learns": [("yes" if x else "no") if run else "–" for x, run in zip(table["learns"], ran, strict=True)],
-            "Chosen": table["chosen"].map({True: "**chosen**", False: ""}),
-        }
-    )
+    table, display = misspecified.wrong_expert_choice(r.data_dir)
     root = Path(r.data_dir)
-    folders = sorted(
-        {
-            root / profile / study.task / "er" / f"seed{k}"
-            for study in studies
-            for profile in (study.correct, *(c for c, _ in study.candidates))
-            for k in study.seeds
-        }
-    )
-    folders = [f for f in folders if (f / "eval.json").exists()]
+    folders = misspecified.wrong_expert_folders(root)
     label = folders_label(root, folders) if folders else "no ER runs of the candidates or the correct experts yet"
+    note = misspecified.WRONG_EXPERT_NOTE
     r.written += write_table(r.out, "wrong_expert_choice", table, display, "The wrong expert's choice", label, note)
 
 

@@ -14,9 +14,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
-from rtw.analysis import results
+from rtw.analysis import results, wrong_expert
 from rtw.analysis.results import diff_ci, mean_ci
-from rtw.report.format import pct_ci
+from rtw.report.format import fmt, pct_ci
 
 PROFILE = "misspecified/nav_misspecified"
 """The result set of the wrong expert: ``data/misspecified/nav_misspecified/`` (its profile's group and name)."""
@@ -147,3 +147,53 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
     )
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
+
+
+WRONG_EXPERT_NOTE = (
+    "Each candidate mis-weighting scored by ER alone (never RTW), on the seeds the correct expert's ER has "
+    "too: ER's mean final score with it over ER's with the correct expert. Rule (declared before the runs, "
+    f"`rtw.analysis.wrong_expert`): it hurts if the ratio is at most {wrong_expert.HURT_MAX:g}, leaves ER "
+    f"learning if at least {wrong_expert.LEARN_MIN:g}; of those doing both the lowest ratio is chosen, once "
+    "every candidate and the correct expert have every declared seed. Score: held-out success (nav), the "
+    "forward term's return per episode (walker). The correct expert's ER runs are the result set's own "
+    "(their commits may be older than the candidates').\n\n"
+)
+
+
+def wrong_expert_choice(data_dir: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every study's candidates (:func:`rtw.analysis.wrong_expert.choose_wrong_expert`) as one tidy table,
+    and its display (``–`` for what a candidate not yet run cannot say)."""
+    studies = wrong_expert.STUDIES.values()
+    table = pd.concat([wrong_expert.choose_wrong_expert(data_dir, s) for s in studies], ignore_index=True)
+    ran = table["ratio"].notna()
+
+    def yes_no(column: str) -> list[str]:
+        return [("yes" if v else "no") if run else "–" for v, run in zip(table[column], ran, strict=True)]
+
+    display = pd.DataFrame(
+        {
+            "Task": table["task"],
+            "Candidate": table["change"],
+            "Result set": "data/" + table["profile"],
+            "Seeds": table["seeds"],
+            "Status": table["status"],
+            "ER, wrong expert": table["wrong_er"].map(lambda v: fmt(v, 3)),
+            "ER, correct expert": table["correct_er"].map(lambda v: fmt(v, 3)),
+            "Ratio": table["ratio"].map(lambda v: fmt(v, 2)),
+            "Hurts": yes_no("hurts"),
+            "Learns": yes_no("learns"),
+            "Chosen": table["chosen"].map({True: "**chosen**", False: ""}),
+        }
+    )
+    return table, display
+
+
+def wrong_expert_folders(root: Path) -> list[Path]:
+    """The ER run folders :func:`wrong_expert_choice` reads that exist (candidates and correct experts)."""
+    folders = {
+        root / profile / study.task / "er" / f"seed{k}"
+        for study in wrong_expert.STUDIES.values()
+        for profile in (study.correct, *(c for c, _ in study.candidates))
+        for k in study.seeds
+    }
+    return sorted(f for f in folders if (f / "eval.json").exists())

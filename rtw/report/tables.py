@@ -320,11 +320,11 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
         for (task, method), g in final.groupby(["task", "method"]):
             g = g.sort_values("seed")
             seeds = g["seed"].tolist()
-            seeds_of_task.setdefault(task, set()).update(seeds)
             cfg = prof.run_config(task, method, 0)
             ref_cfg = ref.run_config(task, method, 0) if ref is not None else cfg
             if (cfg.student, cfg.total_timesteps, cfg.env) != (ref_cfg.student, ref_cfg.total_timesteps, ref_cfg.env):
                 continue  # an ablation of another base profile (offroad_paper's): not beside this one's RTW
+            seeds_of_task.setdefault(task, set()).update(seeds)
             mine, theirs = vars(cfg.teacher), vars(ref_cfg.teacher)
             change = ", ".join(f"{k} = {v}" for k, v in mine.items() if v != theirs[k])
             b = base_runs(task, method, seeds)["success_rate"].to_numpy(float)

@@ -139,10 +139,18 @@ def status(profile_name: str, out: str | Path = "runs", data: str | Path | None 
 @dataclass(frozen=True)
 class JobProgress:
     """How far a training job of :func:`status` is: ``done_steps`` of ``total_steps`` environment steps
-    (``progress.csv``'s last row, in ``out`` or, if parked, in ``<data>/_inflight``)."""
+    (``progress.csv``'s last row, in ``out`` or, if parked, in ``<data>/_inflight``; a ``parked-stale`` run
+    counts 0, since no sweep resumes it), and ``rate_key``: the jobs whose finished runs time it."""
 
     done_steps: int
     total_steps: int
+    rate_key: str
+
+
+def rate_key(task: str, cfg: Any) -> str:
+    """Jobs that cost the same CPU time per step: the task, the student and the env config (the teacher's
+    own cost is negligible, docs/benchmarks.md), whichever profile they come from."""
+    return repr((task, cfg.student, sorted(cfg.env.items())))
 
 
 def _last_row(folder: Path) -> dict[str, str]:
@@ -170,20 +178,21 @@ def job_progress(
     for job, state in rows:
         if job.kind != "train" or state in ("done", "committed"):
             continue
-        total = profile.run_config(job.task, job.method, job.seed).total_timesteps
+        cfg = profile.run_config(job.task, job.method, job.seed)
         folder = job.folder(Path(out), profile.result_set)
-        if state.startswith("parked") and data is not None:
+        if state == "parked" and data is not None:
             folder = job.folder(Path(data) / INFLIGHT, profile.result_set)
-        steps = _float(_last_row(folder).get("timesteps"))
-        result[job] = JobProgress(int(steps) if math.isfinite(steps) else 0, total)
+        steps = _float(_last_row(folder).get("timesteps")) if state != "parked-stale" else 0.0
+        done = int(steps) if math.isfinite(steps) else 0
+        result[job] = JobProgress(done, cfg.total_timesteps, rate_key(job.task, cfg))
     return result
 
 
-def cpu_per_step(
+def cpu_rates(
     profile_name: str, rows: list[tuple[Job, str]], out: str | Path, data: str | Path | None
-) -> dict[str, float]:
-    """Per task, the median CPU seconds per environment step of ``rows``' finished training runs (``cpu_s``
-    over ``timesteps`` of their last ``progress.csv`` row, in ``out`` or committed in ``data``)."""
+) -> dict[str, list[float]]:
+    """CPU seconds per environment step of ``rows``' finished training runs (``cpu_s`` over ``timesteps`` of
+    their last ``progress.csv`` row, in ``out`` or committed in ``data``), grouped by :func:`rate_key`."""
     profile = load_profile(profile_name)
     rates: dict[str, list[float]] = {}
     for job, state in rows:
@@ -193,17 +202,18 @@ def cpu_per_step(
         last = _last_row(job.folder(root, profile.result_set))
         cpu, steps = _float(last.get("cpu_s")), _float(last.get("timesteps"))
         if math.isfinite(cpu) and steps > 0:
-            rates.setdefault(job.task, []).append(cpu / steps)
-    return {task: float(statistics.median(r)) for task, r in rates.items()}
+            key = rate_key(job.task, profile.run_config(job.task, job.method, job.seed))
+            rates.setdefault(key, []).append(cpu / steps)
+    return rates
 
 
-def cpu_hours_left(progress: dict[Job, JobProgress], rates: dict[str, float]) -> tuple[float, int]:
-    """CPU hours the unfinished training jobs still need at ``rates`` (CPU-s per step, per task), and how
-    many of them have no measured rate (not counted)."""
+def cpu_hours_left(progress: dict[Job, JobProgress], rates: dict[str, list[float]]) -> tuple[float, int]:
+    """CPU hours the unfinished training jobs still need at the median of ``rates`` of their
+    :func:`rate_key` (CPU-s per step), and how many of them have no measured rate (not counted)."""
     hours, unknown = 0.0, 0
-    for job, p in progress.items():
-        if job.task in rates:
-            hours += rates[job.task] * max(p.total_steps - p.done_steps, 0) / 3600
+    for p in progress.values():
+        if p.rate_key in rates:
+            hours += statistics.median(rates[p.rate_key]) * max(p.total_steps - p.done_steps, 0) / 3600
         else:
             unknown += 1
     return hours, unknown
