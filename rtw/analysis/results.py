@@ -69,6 +69,18 @@ def final_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def scores_by_seed(root: str | Path, profile: str, task: str, method: str, metric: str) -> pd.Series:
+    """``metric`` of ``eval.json``'s summary per seed (index) of the finished ``task``/``method`` runs in
+    ``root/profile``; empty if the result set, the runs or the metric are missing."""
+    if not (Path(root) / profile).is_dir():
+        return pd.Series(dtype=float)
+    fin = final_table(root, profile)
+    if fin.empty or metric not in fin:
+        return pd.Series(dtype=float)
+    g = fin[(fin["task"] == task) & (fin["method"] == method)]
+    return g.set_index("seed")[metric].astype(float).sort_index()
+
+
 def episode_table(root: str | Path, profile: str | None = None) -> pd.DataFrame:
     """One row per evaluation episode of every finished run."""
     rows = []

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rtw.analysis.results import final_table
+from rtw.analysis.results import scores_by_seed
 
 HURT_MAX = 0.75
 LEARN_MIN = 0.25
@@ -75,17 +75,6 @@ STUDIES: dict[str, WrongExpertStudy] = {
 """The candidates declared before any of them ran (docs/decisions.md)."""
 
 
-def _er_scores(root: Path, profile: str, task: str, metric: str) -> pd.Series:
-    """ER's final ``metric`` per seed in ``data/<profile>/<task>/er/`` (empty if there are none)."""
-    if not (root / profile).is_dir():
-        return pd.Series(dtype=float)
-    fin = final_table(root, profile)
-    if fin.empty or metric not in fin:
-        return pd.Series(dtype=float)
-    g = fin[(fin["task"] == task) & (fin["method"] == "er")]
-    return g.set_index("seed")[metric].astype(float).sort_index()
-
-
 def _status(wrong: pd.Series, correct: pd.Series, seeds: tuple[int, ...]) -> str:
     missing_wrong = [k for k in seeds if k not in wrong.index]
     missing_correct = [k for k in seeds if k not in correct.index]
@@ -105,10 +94,10 @@ def choose_wrong_expert(data_dir: str | Path, study: WrongExpertStudy) -> pd.Dat
     ER's mean score with it and with the correct expert on the declared seeds, their ratio, ``hurts``,
     ``learns`` and ``chosen`` (at most one row, and none until every candidate's status is ``ok``)."""
     root = Path(data_dir)
-    correct = _er_scores(root, study.correct, study.task, study.metric)
+    correct = scores_by_seed(root, study.correct, study.task, "er", study.metric)
     rows = []
     for profile, change in study.candidates:
-        wrong = _er_scores(root, profile, study.task, study.metric)
+        wrong = scores_by_seed(root, profile, study.task, "er", study.metric)
         status = _status(wrong, correct, study.seeds)
         ok = status == "ok"
         w = float(wrong.loc[list(study.seeds)].mean()) if ok else np.nan

@@ -92,17 +92,6 @@ COMPARISONS: tuple[Comparison, ...] = (
 """The studies beyond the paper, in the order the README lists them."""
 
 
-def _scores(root: Path, side: Side, task: str, metric: str) -> pd.Series:
-    """``metric`` per seed of ``side``'s finished runs of ``task`` (empty if none)."""
-    if not (root / side.profile).is_dir():
-        return pd.Series(dtype=float)
-    fin = results.final_table(root, side.profile)
-    if fin.empty or metric not in fin:
-        return pd.Series(dtype=float)
-    g = fin[(fin["task"] == task) & (fin["method"] == side.method)]
-    return g.set_index("seed")[metric].astype(float).sort_index()
-
-
 def source_folders(data_dir: str | Path, table: pd.DataFrame) -> list[Path]:
     """The run folders :func:`beyond_table` compared (both sides, the common seeds of each row)."""
     root = Path(data_dir)
@@ -145,7 +134,8 @@ def beyond_table(data_dir: str | Path, comparisons: tuple[Comparison, ...] = COM
     root = Path(data_dir)
     rows = []
     for c in comparisons:
-        sa, sb = _scores(root, c.a, c.task, c.metric), _scores(root, c.b, c.task, c.metric)
+        sa = results.scores_by_seed(root, c.a.profile, c.task, c.a.method, c.metric)
+        sb = results.scores_by_seed(root, c.b.profile, c.task, c.b.method, c.metric)
         seeds = sorted(set(sa.index) & set(sb.index))
         a, b = sa.loc[seeds].to_numpy(float), sb.loc[seeds].to_numpy(float)
         d = results.diff_ci(a, b) if seeds else (np.nan, np.nan, np.nan)
