@@ -461,6 +461,14 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
     # the plan a sweep runs (and the CLI sizes its progress bar by): committed left out, done not redone
     (plan,) = plan_sweep("smoke", out, [*jobs, Job("tiny", "er", 2)], lines.append, data, True)
     assert (plan.jobs, plan.todo) == ([jobs[1], Job("tiny", "er", 2)], [Job("tiny", "er", 2)])
+    # without the flag a committed run is trained again, and the sweep says so before it starts
+    lines.clear()
+    (plan,) = plan_sweep("smoke", tmp_path / "fresh", jobs, lines.append, data, False)
+    assert plan.todo == jobs
+    assert lines == [
+        f"sweep smoke: training 1 runs again that {data}/ holds finished (out has no copy of them); "
+        "to train only what data/ lacks, stop and pass --skip-committed"
+    ]
     # a proxy whose student is committed (no checkpoint in out) cannot run: left out, not failed
     student = Job("offroad", "er", 0).folder(data, "smoke")
     student.mkdir(parents=True)

@@ -116,7 +116,10 @@ def _status(args: argparse.Namespace) -> int:
         n = len(progress)
         print(f"training left: {n} runs, {timed}{rest}; final evaluations and proxies not counted")
     legend = {
-        "committed": f"committed: its result is in {data}/ (a sweep into {args.out}/ trains it again)",
+        "committed": (
+            f"committed: its result is in {data}/ (a sweep into {args.out}/ trains it again; "
+            "--skip-committed trains only what data/ lacks)"
+        ),
         "parked": "parked: the next rtw sweep resumes it from its checkpoint",
         "parked-stale": "parked-stale: parked under another config; a sweep will not resume it",
     }

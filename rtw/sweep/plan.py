@@ -108,6 +108,13 @@ def plan_sweep(
             for folder in stale:
                 echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
         todo = [j for j in jobs if job_state(j, out, profile.result_set) != "done"]
+        if data is not None and not skip_committed:
+            again = [j for j in todo if (j.folder(Path(data), profile.result_set) / "eval.json").exists()]
+            if again:
+                echo(
+                    f"sweep {profile.name}: training {len(again)} runs again that {data}/ holds finished "
+                    "(out has no copy of them); to train only what data/ lacks, stop and pass --skip-committed"
+                )
         changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
         if changed:  # finished under another config: skipping them would pass old results off as the new config's
             job, change = changed[0]
