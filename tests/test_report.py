@@ -507,3 +507,35 @@ def test_an_ablation_of_another_base_profile_is_not_set_beside_this_ones_rtw(tmp
     table = ablation_table(data, "quick")
     assert "offroad_rtw_signal" not in set(table["variant"]) and "nav_rtw_updates5" in set(table["variant"])
     assert set(table["task"]) == {"nav"}  # nor reference rows of quick's off-road runs for it
+
+
+def test_paired_by_instance_pairs_terrains_and_matches_seeds() -> None:
+    """a minus b per terrain (mean over each side's seeds), then the mean with a CI over terrains; two learners
+    on their common seeds only, a learner against a once-evaluated baseline on all its seeds."""
+    import pandas as pd
+
+    from rtw.analysis.results import paired_by_instance
+    from rtw.report.offroad import paired_display, paired_table
+
+    rows = []
+    for terrain in range(4):
+        rows.append({"method": "heuristic", "seed": 0, "instance": terrain, "success": float(terrain == 0)})
+        for seed in (0, 1):
+            rows.append({"method": "er", "seed": seed, "instance": terrain, "success": float(terrain < 2)})
+        for seed in (0, 1, 2):  # seed 2 of RTW has no ER twin: left out against ER
+            rows.append({"method": "rtw", "seed": seed, "instance": terrain, "success": float(seed == 2)})
+    episodes = pd.DataFrame(rows)
+    er_h = paired_by_instance(episodes, "er", "heuristic", common_seeds=False)
+    assert (er_h["seeds_a"], er_h["seeds_b"], er_h["instances"]) == ([0, 1], [0], 4)
+    assert er_h["difference"] == pytest.approx(0.25)  # terrain 1 only: ER 1, heuristic 0
+    assert er_h["ci95"][0] <= 0.25 <= er_h["ci95"][1]
+    rtw_er = paired_by_instance(episodes, "rtw", "er")
+    assert rtw_er["seeds_a"] == [0, 1] and rtw_er["difference"] == pytest.approx(-0.5)
+    assert paired_by_instance(episodes, "rtw", "er", common_seeds=False)["difference"] == pytest.approx(1 / 3 - 0.5)
+    none = paired_by_instance(episodes, "rr", "er")
+    assert none["instances"] == 0 and np.isnan(none["difference"])
+    table = paired_table(episodes)
+    assert [(r.a, r.b) for r in table.itertuples()] == [("rtw", "er"), ("er", "heuristic"), ("rtw", "heuristic")]
+    shown = paired_display(table)
+    assert shown.iloc[0]["Comparison"] == "RTW − ER" and shown.iloc[0]["Success difference (points)"] == "-50.0"
+    assert shown.iloc[2]["Runs"] == "seeds 0-2 / evaluated once"

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from rtw.analysis.results import bootstrap_ci, episode_table, final_table, progress_table
+from rtw.analysis.results import bootstrap_ci, episode_table, final_table, paired_by_instance, progress_table
 from rtw.runs.files import read_json
 
 HEURISTIC_MAX = 0.30
@@ -96,18 +96,15 @@ def offroad_calibration(
     )
     out["targets"]["mppi"] = _verdict(mppi, f">= {MPPI_MIN:.0%}", mppi is not None and mppi >= MPPI_MIN)
 
-    er = _success_by_terrain(episodes, "er") if len(episodes) else pd.DataFrame()
-    heur = _success_by_terrain(episodes, "heuristic") if len(episodes) else pd.DataFrame()
-    if len(er) and len(heur):
-        terrains = er.columns.intersection(heur.columns)
-        paired = er[terrains].mean(axis=0) - heur[terrains].iloc[0]  # per terrain: mean over ER seeds
-        lo, hi = bootstrap_ci(paired.to_numpy())
-        margin = float(paired.mean())
-        out["er_seeds"] = int(len(er))
-        out["er_success"] = float(er[terrains].to_numpy().mean())
-        out["er_success_per_seed"] = [float(v) for v in er[terrains].mean(axis=1)]
+    pair = paired_by_instance(episodes, "er", "heuristic", common_seeds=False)
+    if pair["instances"]:
+        margin = pair["difference"]
+        er = _success_by_terrain(episodes, "er")
+        out["er_seeds"] = len(pair["seeds_a"])
+        out["er_success"] = float(er.to_numpy().mean())
+        out["er_success_per_seed"] = [float(v) for v in er.mean(axis=1)]
         out["er_minus_heuristic"] = margin
-        out["er_minus_heuristic_ci95"] = [lo, hi]
+        out["er_minus_heuristic_ci95"] = pair["ci95"]
         out["targets"]["er_margin"] = _verdict(margin, f">= +{100 * ER_MARGIN:.0f} points", margin >= ER_MARGIN)
     else:
         out["targets"]["er_margin"] = _verdict(None, f">= +{100 * ER_MARGIN:.0f} points", False)

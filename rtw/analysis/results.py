@@ -18,6 +18,7 @@ import math
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -174,6 +175,43 @@ def diff_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES) -> tu
     ].mean(1)
     lo, hi = np.percentile(d, [2.5, 97.5])
     return point, float(lo), float(hi)
+
+
+def paired_by_instance(
+    episodes: pd.DataFrame, a: str, b: str, common_seeds: bool = True, metric: str = "success"
+) -> dict[str, Any]:
+    """``a`` minus ``b`` in ``metric`` paired by held-out instance (a map or terrain): per instance the mean
+    over each method's seeds, then the mean of the differences with a 95 % bootstrap CI over the instances.
+
+    ``episodes`` is :func:`episode_table`'s (columns ``method``, ``seed``, ``instance``, ``metric``). With
+    ``common_seeds`` only the seeds both methods have are used (two learners); without, each method's own
+    seeds (a learner against a baseline evaluated once). The CI covers the instances' variation, not the
+    seeds': with few seeds it understates the uncertainty of a method's mean. Returns ``seeds_a``,
+    ``seeds_b``, ``instances``, ``difference`` and ``ci95`` (NaN where nothing pairs).
+    """
+    tables = {}
+    for m in (a, b):
+        sel = episodes[episodes["method"] == m] if len(episodes) else episodes
+        tables[m] = (
+            sel.pivot_table(index="seed", columns="instance", values=metric, aggfunc="mean")
+            if len(sel)
+            else pd.DataFrame()
+        )
+    ta, tb = tables[a], tables[b]
+    if common_seeds:
+        seeds = ta.index.intersection(tb.index)
+        ta, tb = ta.loc[seeds], tb.loc[seeds]
+    instances = ta.columns.intersection(tb.columns)
+    out: dict[str, Any] = {
+        "seeds_a": [int(s) for s in ta.index],
+        "seeds_b": [int(s) for s in tb.index],
+        "instances": int(len(instances)) if len(ta) and len(tb) else 0,
+    }
+    if not out["instances"]:
+        return {**out, "difference": float("nan"), "ci95": [float("nan"), float("nan")]}
+    diff = ta[instances].mean(axis=0) - tb[instances].mean(axis=0)
+    lo, hi = bootstrap_ci(diff.to_numpy())
+    return {**out, "difference": float(diff.mean()), "ci95": [lo, hi]}
 
 
 def bootstrap_band(values: np.ndarray, n_resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

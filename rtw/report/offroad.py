@@ -10,10 +10,10 @@ from pathlib import Path
 import pandas as pd
 
 from rtw.analysis.calibration import RUN_MINUTES_MAX, offroad_calibration
-from rtw.analysis.results import run_folders
+from rtw.analysis.results import episode_table, paired_by_instance, run_folders
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
-from rtw.report.resultset import bootstrap_footer, load
+from rtw.report.resultset import bootstrap_footer, folders_label, load
 
 V1_PROFILE = "offroad_v1"
 PAPER_PROFILE = "offroad_paper"
@@ -21,6 +21,30 @@ ROCKS_SECTION = "The rock-field terrain"
 PAPER_SECTION = "Off-road as the paper specifies it"
 PAPER_RUN_MINUTES_MAX = 45.0
 """The off-road issue's target for one ``offroad_paper`` run (minutes on one core)."""
+
+BASELINES = ("heuristic", "mppi")
+"""Evaluated once (no seeds to match): a learner is paired with them over all of its own seeds."""
+PAIRS = [
+    ("rtw", "er"),
+    ("rr", "er"),
+    ("rtw", "rr"),
+    ("half", "er"),
+    ("primary_only", "er"),
+    ("er", "heuristic"),
+    ("rtw", "heuristic"),
+    ("rr", "heuristic"),
+    ("mppi", "er"),
+]
+"""The comparisons of :func:`paired_table`, each ``a`` minus ``b``; those whose runs exist are shown."""
+NAMES = {
+    "er": "ER",
+    "rtw": "RTW",
+    "rr": "RR",
+    "half": "w = 0.5",
+    "primary_only": "primary only",
+    "heuristic": "heuristic",
+    "mppi": "MPPI",
+}
 
 
 def calibration_display(cal: dict) -> pd.DataFrame:
@@ -96,6 +120,9 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
         "values, no reward clip and Table I's student for 3 M steps (`rtw/profiles/offroad_paper.toml`; "
         f"docs/decisions.md, '{PAPER_SECTION}'). Its sweep is in progress: only finished runs are shown.\n\n",
     )
+    written += _paired(data_dir, out, profile, "offroad_paired", "")
+    if profile != PAPER_PROFILE:
+        written += _paired(data_dir, out, PAPER_PROFILE, "offroad_paper_paired", " (offroad_paper)")
     written += _offroad_table2(
         data_dir,
         out,
@@ -142,3 +169,77 @@ def _offroad_table2(data_dir: Path, out: Path, profile: str, title: str, note: s
     disp = [(sub, df) for sub, df in disp if sub.startswith("Off-road")]
     footer = bootstrap_footer(data_dir, [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"])
     return write_table(out, f"table2_{profile}", t2, disp, title, rs.label(), note, footer)
+
+
+def paired_table(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Every comparison of :data:`PAIRS` whose two methods have runs in ``episodes``, paired by held-out terrain
+    (:func:`rtw.analysis.results.paired_by_instance`; two learners on the seeds both have). Success differences
+    are fractions."""
+    have = set(episodes["method"]) if len(episodes) else set()
+    rows = []
+    for a, b in PAIRS:
+        if a not in have or b not in have:
+            continue
+        p = paired_by_instance(episodes, a, b, common_seeds=a not in BASELINES and b not in BASELINES)
+        rows.append(
+            {
+                "a": a,
+                "b": b,
+                "seeds_a": " ".join(map(str, p["seeds_a"])),
+                "seeds_b": " ".join(map(str, p["seeds_b"])),
+                "terrains": p["instances"],
+                "difference": p["difference"],
+                "ci95_low": p["ci95"][0],
+                "ci95_high": p["ci95"][1],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def paired_display(t: pd.DataFrame) -> pd.DataFrame:
+    """:func:`paired_table` for reading: points of success, the seeds each side used."""
+
+    def seeds(m: str, text: str) -> str:
+        if m in BASELINES:
+            return "evaluated once"
+        ids = [int(x) for x in text.split()]
+        if not ids:
+            return "no seeds"
+        if len(ids) > 2 and ids == list(range(ids[0], ids[-1] + 1)):
+            return f"seeds {ids[0]}-{ids[-1]}"
+        return "seeds " + ", ".join(map(str, ids))
+
+    rows = []
+    for r in t.itertuples():
+        ok = r.terrains > 0 and pd.notna(r.ci95_low)
+        rows.append(
+            {
+                "Comparison": f"{NAMES.get(r.a, r.a)} − {NAMES.get(r.b, r.b)}",
+                "Runs": f"{seeds(r.a, r.seeds_a)} / {seeds(r.b, r.seeds_b)}",
+                "Terrains": r.terrains,
+                "Success difference (points)": f"{100 * r.difference:+.1f}" if r.terrains else "–",
+                "95 % CI over terrains": f"[{100 * r.ci95_low:+.1f}, {100 * r.ci95_high:+.1f}]" if ok else "–",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _paired(data_dir: Path, out: Path, profile: str, stem: str, title_tail: str) -> list[Path]:
+    """``<stem>.{csv,md,tex}``: :func:`paired_table` of the off-road runs of ``data/<profile>``, if any."""
+    if not (data_dir / profile / "offroad").exists():
+        return []
+    episodes = episode_table(data_dir / profile, "offroad")
+    t = paired_table(episodes)
+    if not len(t):
+        return []
+    note = (
+        "Each comparison is a minus b, paired by held-out terrain: per terrain the success (0/1) averaged over "
+        "each side's seeds, then the mean of the per-terrain differences, with a 95 % bootstrap CI over the "
+        "terrains (`rtw.analysis.results.paired_by_instance`). Two learners are compared on the seeds both have; "
+        "a learner against a baseline evaluated once (heuristic, MPPI) on all its seeds. The CI covers the "
+        "terrains' variation, not the seeds': with few seeds it understates how uncertain a method's mean is "
+        "(the verdicts in `beyond_paper.md` and the Table II rows use the CI over seeds).\n\n"
+    )
+    folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"]
+    title = f"Off-road success differences paired by terrain{title_tail}"
+    return write_table(out, stem, t, paired_display(t), title, folders_label(data_dir, folders), note)
