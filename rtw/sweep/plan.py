@@ -4,7 +4,6 @@ copied back in, committed ones left out on request; and the state of every job (
 from __future__ import annotations
 
 import csv
-import math
 import statistics
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -15,6 +14,7 @@ from rtw.sweep.jobs import _refuse_changed, config_change, job_state
 from rtw.sweep.locks import lock_is_held
 from rtw.sweep.parking import INFLIGHT, parked, unpark
 from rtw.sweep.profiles import Job, Profile, load_profile, profile_names, validate_job
+from rtw.sweep.progress import finite_number
 
 
 def _running(folder: Path) -> bool:
@@ -169,13 +169,6 @@ def _last_row(folder: Path) -> dict[str, str]:
     return rows[-1] if rows else {}
 
 
-def _float(text: str | None) -> float:
-    try:
-        return float(text) if text else float("nan")
-    except ValueError:
-        return float("nan")
-
-
 def job_progress(
     profile_name: str, rows: list[tuple[Job, str]], out: str | Path = "runs", data: str | Path | None = "data"
 ) -> dict[Job, JobProgress]:
@@ -189,8 +182,8 @@ def job_progress(
         folder = job.folder(Path(out), profile.result_set)
         if state == "parked" and data is not None:
             folder = job.folder(Path(data) / INFLIGHT, profile.result_set)
-        steps = _float(_last_row(folder).get("timesteps")) if state != "parked-stale" else 0.0
-        done = int(steps) if math.isfinite(steps) else 0
+        steps = finite_number(_last_row(folder).get("timesteps")) if state != "parked-stale" else None
+        done = int(steps) if steps is not None else 0
         result[job] = JobProgress(done, cfg.total_timesteps, rate_key(job.task, cfg))
     return result
 
@@ -207,8 +200,8 @@ def cpu_rates(
             continue
         root = Path(out) if state == "done" else Path(data or "data")
         last = _last_row(job.folder(root, profile.result_set))
-        cpu, steps = _float(last.get("cpu_s")), _float(last.get("timesteps"))
-        if math.isfinite(cpu) and steps > 0:
+        cpu, steps = finite_number(last.get("cpu_s")), finite_number(last.get("timesteps"))
+        if cpu is not None and steps is not None and steps > 0:
             key = rate_key(job.task, profile.run_config(job.task, job.method, job.seed))
             rates.setdefault(key, []).append(cpu / steps)
     return rates

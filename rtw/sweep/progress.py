@@ -67,7 +67,8 @@ def format_steps(n: int) -> str:
     return f"{n / 1e6:.2f}M" if n >= 1e6 else f"{n / 1e3:.0f}k"
 
 
-def _number(text: str | None) -> float | None:
+def finite_number(text: str | None) -> float | None:
+    """A ``progress.csv`` cell as a finite float, or ``None`` if it is empty, not a number, NaN or infinite."""
     try:
         x = float(text) if text not in (None, "") else None
     except ValueError:
@@ -100,10 +101,10 @@ def read_in_flight(
     total = None
     if (folder / "config.json").exists():
         total = int(json.loads((folder / "config.json").read_text())["total_timesteps"])
-    held_out = next((v for r in reversed(rows) if (v := _number(r.get("eval_success_rate"))) is not None), None)
+    held_out = next((v for r in reversed(rows) if (v := finite_number(r.get("eval_success_rate"))) is not None), None)
     last = rows[-1]
-    steps = _number(last.get("timesteps"))
-    success, wall = _number(last.get("success_rate")), _number(last.get("wall_s"))
+    steps = finite_number(last.get("timesteps"))
+    success, wall = finite_number(last.get("success_rate")), finite_number(last.get("wall_s"))
     return InFlight(name, elapsed, None if steps is None else int(steps), total, success, held_out, wall)
 
 
