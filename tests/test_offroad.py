@@ -120,6 +120,19 @@ def test_the_body_collides_with_a_rock_under_it(body_collision):
     with_body.close()
 
 
+def test_set_dynamics_scales_the_mass_from_the_urdf_and_sets_the_wheel_friction():
+    """The proxy's domain randomisation: mass always from the URDF's (no compounding), friction on every wheel."""
+    e = OffroadEnv(OffroadConfig())
+    urdf_mass = e._p.getDynamicsInfo(e._car, -1)[0]
+    for scale in (1.25, 0.8):  # the second draw scales the URDF's mass, not the first draw's
+        e.set_dynamics(scale, wheel_friction=0.6)
+        assert e._p.getDynamicsInfo(e._car, -1)[0] == pytest.approx(urdf_mass * scale)
+    assert all(e._p.getDynamicsInfo(e._car, j)[1] == pytest.approx(0.6) for j in e.wheel_joints)
+    with pytest.raises(ValueError, match="mass_scale must be > 0"):
+        e.set_dynamics(0.0)
+    e.close()
+
+
 @pytest.mark.parametrize("aux_per, scale", [("step", 1.0), ("second", 0.1)])
 def test_each_auxiliary_term_per_step_at_its_configured_magnitude(aux_per, scale):
     """The paper's values, +1 · v / v_max, -0.5, -0.5, per control step (or per second × 0.1 s)."""

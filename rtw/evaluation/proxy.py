@@ -80,12 +80,7 @@ class DomainRandomization(gym.Wrapper):
             wheel_torque_nm=base.wheel_torque_nm * self.draw["motor_scale"],
             wheel_friction=base.wheel_friction * self.draw["friction_scale"],
         )
-        pb, car = env._p, env._car
-        if not hasattr(self, "_base_mass"):
-            self._base_mass = pb.getDynamicsInfo(car, -1)[0]
-        pb.changeDynamics(car, -1, mass=self._base_mass * self.draw["mass_scale"])
-        for j in env.wheel_joints:
-            pb.changeDynamics(car, j, lateralFriction=env.cfg.wheel_friction)
+        env.set_dynamics(self.draw["mass_scale"], env.cfg.wheel_friction)
 
     def _noisy(self, obs: np.ndarray) -> np.ndarray:
         noise = self.rng.normal(0.0, self.config.obs_noise, size=obs.shape)

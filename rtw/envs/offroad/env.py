@@ -149,6 +149,7 @@ class OffroadEnv(gym.Env):
         if c.body_collision:  # PyBullet derives a link's inertia from its collision shapes: keep the original
             chassis = next(j for j in joints.values() if self._p.getJointInfo(self._car, j)[12] == b"chassis")
             self._p.changeDynamics(self._car, chassis, localInertiaDiagonal=[0.0, 0.0, 0.0])
+        self._base_mass = float(self._p.getDynamicsInfo(self._car, -1)[0])  # kg, the URDF's base link
         self.wheel_joints = [joints[name] for name in WHEELS]
         self.steering_joints = [joints[name] for name in STEERING]
         grids = [(c.patch_forward_m, c.patch_lateral_m, c.patch_shape)]
@@ -415,6 +416,17 @@ class OffroadEnv(gym.Env):
             vehicle_params=VehicleParams(),
             body_collision=c.body_collision,
         )
+
+    def set_dynamics(self, mass_scale: float = 1.0, wheel_friction: float | None = None) -> None:
+        """Change the car's physics between episodes (domain randomisation): its base link's mass to
+        ``mass_scale`` times the URDF's (kg), and, if given, the wheels' lateral friction coefficient. The
+        terrain takes ``cfg.wheel_friction`` when it is next built; the motor limit is ``cfg.wheel_torque_nm``."""
+        if mass_scale <= 0:
+            raise ValueError(f"offroad env: mass_scale must be > 0, got {mass_scale}")
+        self._p.changeDynamics(self._car, -1, mass=self._base_mass * mass_scale)
+        if wheel_friction is not None:
+            for j in self.wheel_joints:
+                self._p.changeDynamics(self._car, j, lateralFriction=wheel_friction)
 
     def render_rgb(self) -> np.ndarray:
         """Top-down image ``(S, S, 3) uint8`` of the map: hill-shaded terrain, trail, car (red), goal (green)."""
