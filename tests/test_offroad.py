@@ -133,6 +133,25 @@ def test_set_dynamics_scales_the_mass_from_the_urdf_and_sets_the_wheel_friction(
     e.close()
 
 
+def test_the_proxy_draws_the_tyre_terrain_friction_anew_every_trial():
+    """Each trial's friction factor reaches the contact: the wheels take it, the terrain keeps the base value
+    (before 2026-12-22 the terrain kept the first trial's draw: the heightfield is built once per env)."""
+    from rtw.evaluation.proxy import ProxyConfig, make_proxy_env
+
+    venv = make_proxy_env(ProxyConfig(n_trials=3))
+    wrapper = venv.envs[0]
+    env, base = wrapper.unwrapped, wrapper.unwrapped.cfg.wheel_friction
+    draws = []
+    for _ in range(3):
+        venv.reset()
+        draws.append(wrapper.draw["friction_scale"])
+        assert env._p.getDynamicsInfo(env._hf_body, -1)[1] == pytest.approx(base)
+        for j in env.wheel_joints:
+            assert env._p.getDynamicsInfo(env._car, j)[1] == pytest.approx(base * draws[-1])
+    assert len(set(draws)) == 3
+    venv.close()
+
+
 @pytest.mark.parametrize("aux_per, scale", [("step", 1.0), ("second", 0.1)])
 def test_each_auxiliary_term_per_step_at_its_configured_magnitude(aux_per, scale):
     """The paper's values, +1 · v / v_max, -0.5, -0.5, per control step (or per second × 0.1 s)."""

@@ -539,3 +539,17 @@ def test_paired_by_instance_pairs_terrains_and_matches_seeds() -> None:
     shown = paired_display(table)
     assert shown.iloc[0]["Comparison"] == "RTW − ER" and shown.iloc[0]["Success difference (points)"] == "-50.0"
     assert shown.iloc[2]["Runs"] == "seeds 0-2 / evaluated once"
+
+
+def test_table3_labels_the_proxy_runs_measured_before_the_friction_fix(tmp_path: Path) -> None:
+    """Proxy results without ``terrain_friction`` (before 2026-12-22) are counted in Table III's label."""
+    from rtw.report.build import proxy_friction_note
+    from rtw.runs.files import write_json
+
+    for seed, fixed in ((0, False), (1, True)):
+        folder = tmp_path / "quick" / "offroad_proxy" / "er" / f"seed{seed}"
+        folder.mkdir(parents=True)
+        write_json(folder / "eval.json", {"episodes": [], **({"terrain_friction": "base"} if fixed else {})})
+    assert "before the proxy's friction fix of 2026-12-22 (1 of 2 proxy runs)" in proxy_friction_note(tmp_path, "quick")
+    write_json(tmp_path / "quick" / "offroad_proxy" / "er" / "seed0" / "eval.json", {"terrain_friction": "base"})
+    assert proxy_friction_note(tmp_path, "quick") == ""

@@ -38,7 +38,7 @@ class ProxyConfig:
     mass_scale: tuple[float, float] = (0.8, 1.25)
     """Uniform range of the factor on the chassis mass."""
     friction_scale: tuple[float, float] = (0.7, 1.1)
-    """Uniform range of the factor on wheel friction."""
+    """Uniform range of the factor on the tyre-terrain friction (set on the wheels; the terrain keeps its own)."""
     motor_scale: tuple[float, float] = (0.75, 1.1)
     """Uniform range of the factor on the wheel motor torque limit."""
     obs_noise: float = 0.02
@@ -75,12 +75,10 @@ class DomainRandomization(gym.Wrapper):
             "motor_scale": float(u(*c.motor_scale)),
             "latency_steps": int(self.rng.integers(c.latency_steps[0], c.latency_steps[1] + 1)),
         }
-        env.cfg = dataclasses.replace(
-            base,
-            wheel_torque_nm=base.wheel_torque_nm * self.draw["motor_scale"],
-            wheel_friction=base.wheel_friction * self.draw["friction_scale"],
-        )
-        env.set_dynamics(self.draw["mass_scale"], env.cfg.wheel_friction)
+        # the terrain keeps the base friction: scaling it too (as before 2026-12-22) left it at the first
+        # trial's draw, the heightfield being built once per env (docs/decisions.md, "Table III proxy")
+        env.cfg = dataclasses.replace(base, wheel_torque_nm=base.wheel_torque_nm * self.draw["motor_scale"])
+        env.set_dynamics(self.draw["mass_scale"], base.wheel_friction * self.draw["friction_scale"])
 
     def _noisy(self, obs: np.ndarray) -> np.ndarray:
         noise = self.rng.normal(0.0, self.config.obs_noise, size=obs.shape)
@@ -116,6 +114,17 @@ def make_proxy_env(config: ProxyConfig) -> DummyVecEnv:
     )
 
 
+TERRAIN_FRICTION = "base"
+"""``eval.json``'s ``terrain_friction`` of a proxy run: the terrain keeps the base friction and each trial's draw
+scales the tyre-terrain contact. Proxy results without it were measured before 2026-12-22, when the terrain
+kept the first trial's draw for every later trial (:func:`friction_fixed`)."""
+
+
+def friction_fixed(result: dict[str, Any]) -> bool:
+    """Whether a proxy run's ``eval.json`` was measured with each trial's friction draw reaching the contact."""
+    return result.get("terrain_friction") == TERRAIN_FRICTION
+
+
 def run_proxy(controller: Controller, config: ProxyConfig | None = None) -> dict[str, Any]:
     """Drive ``controller`` through the proxy's trials; summary (Table III columns) and every trial."""
     config = config or ProxyConfig()
@@ -127,6 +136,7 @@ def run_proxy(controller: Controller, config: ProxyConfig | None = None) -> dict
     return {
         "label": "simulation proxy of the physical experiment (Table III), not a physical result",
         "proxy": dataclasses.asdict(config),
+        "terrain_friction": TERRAIN_FRICTION,
         "summary": summarize("offroad", episodes),
         "episodes": episodes,
     }

@@ -25,6 +25,7 @@ from rtw.report.readmes import figures_readme, update_report
 from rtw.report.resultset import ResultSet, bootstrap_footer, folders_label, load
 from rtw.report.teacher_signal import STEM as SIGNAL_STEM
 from rtw.report.teacher_signal import compact_display, write_teacher_signal
+from rtw.runs.files import read_json
 
 
 @dataclass
@@ -80,6 +81,22 @@ def table2(r: Report) -> None:
     r.shared.update(table2=t2, table2_display=disp2)
 
 
+def proxy_friction_note(data_dir: str | Path, profile: str) -> str:
+    """The label of Table III when some of its proxy runs predate the friction fix of 2026-12-22, or ``""``."""
+    from rtw.evaluation.proxy import friction_fixed
+
+    runs = [f for f in results.run_folders(data_dir, profile) if f.parts[-3] == "offroad_proxy"]
+    old = [f for f in runs if (f / "eval.json").exists() and not friction_fixed(read_json(f / "eval.json"))]
+    if not old:
+        return ""
+    count = f"all {len(runs)}" if len(old) == len(runs) else f"{len(old)} of {len(runs)}"
+    return (
+        f"Measured before the proxy's friction fix of 2026-12-22 ({count} proxy runs): the terrain kept the "
+        "first trial's friction draw, so trials 2-5 met the tyre-terrain friction scaled by both draws "
+        '(`docs/decisions.md`, "Table III proxy: the friction draw"). Kept as measured.\n\n'
+    )
+
+
 def table3(r: Report) -> None:
     """Table III: the simulation proxy of the paper's physical trials."""
     t3 = tables.table3(r.rs)
@@ -89,6 +106,7 @@ def table3(r: Report) -> None:
     )
     if t3["n_trials"].sum() == 0:
         t3_note = f"- **no proxy results yet** (expected under data/{r.rs.profile}/offroad_proxy/)\n\n" + t3_note
+    t3_note += proxy_friction_note(r.rs.root, r.rs.profile)
     display = tables.table3_display(t3)
     r.written += write_table(
         r.out, "table3_proxy", t3, display, "Table III (simulation proxy)", r.label, t3_note, r.footer

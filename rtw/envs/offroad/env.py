@@ -420,7 +420,9 @@ class OffroadEnv(gym.Env):
     def set_dynamics(self, mass_scale: float = 1.0, wheel_friction: float | None = None) -> None:
         """Change the car's physics between episodes (domain randomisation): its base link's mass to
         ``mass_scale`` times the URDF's (kg), and, if given, the wheels' lateral friction coefficient. The
-        terrain takes ``cfg.wheel_friction`` when it is next built; the motor limit is ``cfg.wheel_torque_nm``."""
+        terrain keeps ``cfg.wheel_friction`` as its own (PyBullet multiplies the two), so a wheel friction of
+        ``f · cfg.wheel_friction`` scales the tyre-terrain friction by ``f``; the motor limit is
+        ``cfg.wheel_torque_nm``."""
         if mass_scale <= 0:
             raise ValueError(f"offroad env: mass_scale must be > 0, got {mass_scale}")
         self._p.changeDynamics(self._car, -1, mass=self._base_mass * mass_scale)
