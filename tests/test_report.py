@@ -534,6 +534,17 @@ def test_paired_by_instance_pairs_terrains_and_matches_seeds() -> None:
     assert paired_by_instance(episodes, "rtw", "er", common_seeds=False)["difference"] == pytest.approx(1 / 3 - 0.5)
     none = paired_by_instance(episodes, "rr", "er")
     assert none["instances"] == 0 and np.isnan(none["difference"])
+    # one seed solves every terrain, the other none: over terrains no doubt is left, over seeds all of it
+    split = pd.DataFrame(
+        [{"method": "er", "seed": k, "instance": t, "success": float(k == 0)} for k in (0, 1) for t in range(20)]
+        + [{"method": "heuristic", "seed": 0, "instance": t, "success": 0.0} for t in range(20)]
+    )
+    p = paired_by_instance(split, "er", "heuristic", common_seeds=False)
+    assert p["difference"] == pytest.approx(0.5) and p["ci95"] == [0.5, 0.5]
+    assert p["ci95_seeds_instances"] == [0.0, 1.0]
+    # a terrain that one seed lacks is not paired (each terrain averages the same seeds)
+    ragged = episodes[~((episodes["method"] == "er") & (episodes["seed"] == 1) & (episodes["instance"] == 3))]
+    assert paired_by_instance(ragged, "er", "heuristic", common_seeds=False)["instances"] == 3
     table = paired_table(episodes)
     assert [(r.a, r.b) for r in table.itertuples()] == [("rtw", "er"), ("er", "heuristic"), ("rtw", "heuristic")]
     shown = paired_display(table)

@@ -181,13 +181,15 @@ def paired_by_instance(
     episodes: pd.DataFrame, a: str, b: str, common_seeds: bool = True, metric: str = "success"
 ) -> dict[str, Any]:
     """``a`` minus ``b`` in ``metric`` paired by held-out instance (a map or terrain): per instance the mean
-    over each method's seeds, then the mean of the differences with a 95 % bootstrap CI over the instances.
+    over each method's seeds, then the mean of the per-instance differences.
 
     ``episodes`` is :func:`episode_table`'s (columns ``method``, ``seed``, ``instance``, ``metric``). With
-    ``common_seeds`` only the seeds both methods have are used (two learners); without, each method's own
-    seeds (a learner against a baseline evaluated once). The CI covers the instances' variation, not the
-    seeds': with few seeds it understates the uncertainty of a method's mean. Returns ``seeds_a``,
-    ``seeds_b``, ``instances``, ``difference`` and ``ci95`` (NaN where nothing pairs).
+    ``common_seeds`` only the seeds both methods have are used (two learners at the same number of training
+    runs); without, each method's own seeds (a learner against a baseline evaluated once). Only instances
+    that every seed used has are paired. Two 95 % bootstrap CIs: ``ci95`` over the instances (the seeds
+    fixed: with few seeds it understates how uncertain a method's mean is) and ``ci95_seeds_instances``
+    resampling each side's seeds, then the instances. Returns ``seeds_a``, ``seeds_b``, ``instances``,
+    ``difference`` and both CIs (NaN where nothing pairs).
     """
     tables = {}
     for m in (a, b):
@@ -201,17 +203,37 @@ def paired_by_instance(
     if common_seeds:
         seeds = ta.index.intersection(tb.index)
         ta, tb = ta.loc[seeds], tb.loc[seeds]
-    instances = ta.columns.intersection(tb.columns)
+    instances = ta.dropna(axis=1).columns.intersection(tb.dropna(axis=1).columns)
+    nan2 = [float("nan"), float("nan")]
     out: dict[str, Any] = {
         "seeds_a": [int(s) for s in ta.index],
         "seeds_b": [int(s) for s in tb.index],
         "instances": int(len(instances)) if len(ta) and len(tb) else 0,
     }
     if not out["instances"]:
-        return {**out, "difference": float("nan"), "ci95": [float("nan"), float("nan")]}
-    diff = ta[instances].mean(axis=0) - tb[instances].mean(axis=0)
-    lo, hi = bootstrap_ci(diff.to_numpy())
-    return {**out, "difference": float(diff.mean()), "ci95": [lo, hi]}
+        return {**out, "difference": float("nan"), "ci95": nan2, "ci95_seeds_instances": nan2}
+    va, vb = ta[instances].to_numpy(float), tb[instances].to_numpy(float)
+    diff = va.mean(axis=0) - vb.mean(axis=0)
+    lo, hi = bootstrap_ci(diff)
+    return {
+        **out,
+        "difference": float(diff.mean()),
+        "ci95": [lo, hi],
+        "ci95_seeds_instances": _two_level_ci(va, vb) if len(instances) > 1 else nan2,
+    }
+
+
+def _two_level_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES, seed: int = 0) -> list[float]:
+    """95 % CI of ``mean(a) - mean(b)`` (seeds × instances each, the same instances): every resample draws
+    each side's seeds, then the instances, with replacement."""
+    rng = np.random.default_rng(seed)
+    ia = rng.integers(0, a.shape[0], (n_resamples, a.shape[0]))
+    ib = rng.integers(0, b.shape[0], (n_resamples, b.shape[0]))
+    it = rng.integers(0, a.shape[1], (n_resamples, a.shape[1]))
+    per_instance = a[ia].mean(axis=1) - b[ib].mean(axis=1)
+    d = np.take_along_axis(per_instance, it, axis=1).mean(axis=1)
+    lo, hi = np.percentile(d, [2.5, 97.5])
+    return [float(lo), float(hi)]
 
 
 def bootstrap_band(values: np.ndarray, n_resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

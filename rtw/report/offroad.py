@@ -28,7 +28,9 @@ PAIRS = [
     ("rtw", "er"),
     ("rr", "er"),
     ("rtw", "rr"),
+    ("rtw", "half"),
     ("half", "er"),
+    ("schedule", "er"),
     ("primary_only", "er"),
     ("er", "heuristic"),
     ("rtw", "heuristic"),
@@ -42,6 +44,7 @@ NAMES = {
     "rr": "RR",
     "half": "w = 0.5",
     "primary_only": "primary only",
+    "schedule": "schedule",
     "heuristic": "heuristic",
     "mppi": "MPPI",
 }
@@ -102,9 +105,10 @@ def calibration_display(cal: dict) -> pd.DataFrame:
 
 
 def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[Path]:
-    """``offroad_calibration.*`` of ``profile``, and beside it the two other off-road result sets if they exist:
-    ``offroad_paper_calibration.*`` and ``table2_offroad_paper.*`` (the task as the paper specifies it, with
-    whatever runs are finished) and ``table2_offroad_v1.*`` (the first task)."""
+    """``offroad_calibration.*`` and ``offroad_paired.*`` of ``profile``, and beside them the two other off-road
+    result sets if they exist: ``offroad_paper_calibration.*``, ``offroad_paper_paired.*`` and
+    ``table2_offroad_paper.*`` (the task as the paper specifies it, with whatever runs are finished) and
+    ``table2_offroad_v1.*`` (the first task)."""
     data_dir = Path(data_dir)
     written = _calibration(data_dir, out, profile, "offroad_calibration", ROCKS_SECTION, RUN_MINUTES_MAX)
     if profile != PAPER_PROFILE:
@@ -120,9 +124,9 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
         "values, no reward clip and Table I's student for 3 M steps (`rtw/profiles/offroad_paper.toml`; "
         f"docs/decisions.md, '{PAPER_SECTION}'). Its sweep is in progress: only finished runs are shown.\n\n",
     )
-    written += _paired(data_dir, out, profile, "offroad_paired", "")
+    written += _paired(data_dir, out, profile, "offroad_paired")
     if profile != PAPER_PROFILE:
-        written += _paired(data_dir, out, PAPER_PROFILE, "offroad_paper_paired", " (offroad_paper)")
+        written += _paired(data_dir, out, PAPER_PROFILE, "offroad_paper_paired")
     written += _offroad_table2(
         data_dir,
         out,
@@ -172,7 +176,7 @@ def _offroad_table2(data_dir: Path, out: Path, profile: str, title: str, note: s
 
 
 def paired_table(episodes: pd.DataFrame) -> pd.DataFrame:
-    """Every comparison of :data:`PAIRS` whose two methods have runs in ``episodes``, paired by held-out terrain
+    """Every comparison of :data:`PAIRS` whose two methods have runs in ``episodes`` that pair on some terrain
     (:func:`rtw.analysis.results.paired_by_instance`; two learners on the seeds both have). Success differences
     are fractions."""
     have = set(episodes["method"]) if len(episodes) else set()
@@ -181,6 +185,8 @@ def paired_table(episodes: pd.DataFrame) -> pd.DataFrame:
         if a not in have or b not in have:
             continue
         p = paired_by_instance(episodes, a, b, common_seeds=a not in BASELINES and b not in BASELINES)
+        if not p["instances"]:
+            continue
         rows.append(
             {
                 "a": a,
@@ -191,40 +197,43 @@ def paired_table(episodes: pd.DataFrame) -> pd.DataFrame:
                 "difference": p["difference"],
                 "ci95_low": p["ci95"][0],
                 "ci95_high": p["ci95"][1],
+                "ci95_seeds_low": p["ci95_seeds_instances"][0],
+                "ci95_seeds_high": p["ci95_seeds_instances"][1],
             }
         )
     return pd.DataFrame(rows)
 
 
 def paired_display(t: pd.DataFrame) -> pd.DataFrame:
-    """:func:`paired_table` for reading: points of success, the seeds each side used."""
+    """:func:`paired_table` for reading: points of success, the seeds each side used, both CIs."""
 
     def seeds(m: str, text: str) -> str:
         if m in BASELINES:
             return "evaluated once"
         ids = [int(x) for x in text.split()]
-        if not ids:
-            return "no seeds"
         if len(ids) > 2 and ids == list(range(ids[0], ids[-1] + 1)):
             return f"seeds {ids[0]}-{ids[-1]}"
         return "seeds " + ", ".join(map(str, ids))
 
+    def ci(lo: float, hi: float) -> str:
+        return f"[{100 * lo:+.1f}, {100 * hi:+.1f}]" if pd.notna(lo) and pd.notna(hi) else "–"
+
     rows = []
     for r in t.itertuples():
-        ok = r.terrains > 0 and pd.notna(r.ci95_low)
         rows.append(
             {
                 "Comparison": f"{NAMES.get(r.a, r.a)} − {NAMES.get(r.b, r.b)}",
                 "Runs": f"{seeds(r.a, r.seeds_a)} / {seeds(r.b, r.seeds_b)}",
                 "Terrains": r.terrains,
-                "Success difference (points)": f"{100 * r.difference:+.1f}" if r.terrains else "–",
-                "95 % CI over terrains": f"[{100 * r.ci95_low:+.1f}, {100 * r.ci95_high:+.1f}]" if ok else "–",
+                "Success difference (points)": f"{100 * r.difference:+.1f}",
+                "95 % CI, terrains (seeds fixed)": ci(r.ci95_low, r.ci95_high),
+                "95 % CI, seeds and terrains": ci(r.ci95_seeds_low, r.ci95_seeds_high),
             }
         )
     return pd.DataFrame(rows)
 
 
-def _paired(data_dir: Path, out: Path, profile: str, stem: str, title_tail: str) -> list[Path]:
+def _paired(data_dir: Path, out: Path, profile: str, stem: str) -> list[Path]:
     """``<stem>.{csv,md,tex}``: :func:`paired_table` of the off-road runs of ``data/<profile>``, if any."""
     if not (data_dir / profile / "offroad").exists():
         return []
@@ -234,12 +243,17 @@ def _paired(data_dir: Path, out: Path, profile: str, stem: str, title_tail: str)
         return []
     note = (
         "Each comparison is a minus b, paired by held-out terrain: per terrain the success (0/1) averaged over "
-        "each side's seeds, then the mean of the per-terrain differences, with a 95 % bootstrap CI over the "
-        "terrains (`rtw.analysis.results.paired_by_instance`). Two learners are compared on the seeds both have; "
-        "a learner against a baseline evaluated once (heuristic, MPPI) on all its seeds. The CI covers the "
-        "terrains' variation, not the seeds': with few seeds it understates how uncertain a method's mean is "
-        "(the verdicts in `beyond_paper.md` and the Table II rows use the CI over seeds).\n\n"
+        "each side's seeds, then the mean of the per-terrain differences (`rtw.analysis.results.paired_by_instance`). "
+        "Two CIs (95 % bootstrap): over the terrains with the trained runs fixed, which understates the "
+        "uncertainty when there are few seeds, and resampling each side's seeds and then the terrains. Two "
+        "learners are compared on the seeds both have, so both sides of a row have the same number of training "
+        "runs; rows on different seed sets do not add up. A learner against a baseline evaluated once "
+        "(heuristic, MPPI) uses "
+        "all its seeds; the heuristic's speed is the best of several on these same terrains, so a learner's "
+        "margin over it is if anything understated. `beyond_paper.md`'s verdicts use a CI over seeds; Table II "
+        "shows the std over seeds.\n\n"
     )
     folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"]
-    title = f"Off-road success differences paired by terrain{title_tail}"
-    return write_table(out, stem, t, paired_display(t), title, folders_label(data_dir, folders), note)
+    title = f"Off-road success differences paired by terrain ({profile})"
+    footer = bootstrap_footer(data_dir, folders)
+    return write_table(out, stem, t, paired_display(t), title, folders_label(data_dir, folders), note, footer)

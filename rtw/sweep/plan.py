@@ -111,9 +111,11 @@ def plan_sweep(
         if data is not None and not skip_committed:
             again = [j for j in todo if (j.folder(Path(data), profile.result_set) / "eval.json").exists()]
             if again:
+                runs = "run" if len(again) == 1 else "runs"
                 echo(
-                    f"sweep {profile.name}: training {len(again)} runs again that {data}/ holds finished "
-                    "(out has no copy of them); to train only what data/ lacks, stop and pass --skip-committed"
+                    f"sweep {profile.name}: training {len(again)} {runs} again that {data}/ holds finished "
+                    f"({out}/ has no finished copy); to train only what {data}/ lacks, press Ctrl-C and rerun "
+                    "with --skip-committed"
                 )
         changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
         if changed:  # finished under another config: skipping them would pass old results off as the new config's
