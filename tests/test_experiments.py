@@ -466,8 +466,8 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
     (plan,) = plan_sweep("smoke", tmp_path / "fresh", jobs, lines.append, data, False)
     assert plan.todo == jobs
     assert lines == [
-        f"sweep smoke: training 1 run again that {data}/ holds finished ({tmp_path / 'fresh'}/ has no finished "
-        f"copy); to train only what {data}/ lacks, press Ctrl-C and rerun with --skip-committed"
+        f"sweep smoke: 1 run that {data}/ holds finished will be trained again into {tmp_path / 'fresh'}/ (a "
+        f"reproduction of them); to train only what {data}/ lacks, press Ctrl-C and rerun with --skip-committed"
     ]
     # a proxy whose student is committed (no checkpoint in out) cannot run: left out, not failed
     student = Job("offroad", "er", 0).folder(data, "smoke")

@@ -113,9 +113,9 @@ def plan_sweep(
             if again:
                 runs = "run" if len(again) == 1 else "runs"
                 echo(
-                    f"sweep {profile.name}: training {len(again)} {runs} again that {data}/ holds finished "
-                    f"({out}/ has no finished copy); to train only what {data}/ lacks, press Ctrl-C and rerun "
-                    "with --skip-committed"
+                    f"sweep {profile.name}: {len(again)} {runs} that {data}/ holds finished will be trained again "
+                    f"into {out}/ (a reproduction of them); to train only what {data}/ lacks, press Ctrl-C and "
+                    "rerun with --skip-committed"
                 )
         changed = [(j, c) for j in jobs if j not in todo and (c := config_change(profile, j, out))]
         if changed:  # finished under another config: skipping them would pass old results off as the new config's
