@@ -481,6 +481,31 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
         sweep("smoke", out, only=jobs, data=None, skip_committed=True)
 
 
+def test_a_proxy_runs_from_its_students_shipped_policy_on_a_machine_that_never_trained_it(tmp_path):
+    """With --skip-committed, a proxy whose student is committed with a shipped policy (seed 0) runs from it,
+    and gives the same trials as from the student's checkpoint."""
+    import shutil
+
+    from rtw.runs.files import read_json
+    from rtw.sweep.collect import collect
+
+    jobs = [Job("offroad", "er", 0), Job("offroad_proxy", "er", 0)]
+    first, data, lines = tmp_path / "runs_a", tmp_path / "data", []
+    assert all("error" not in r for r in sweep("smoke", first, only=jobs, echo=lines.append, data=None))
+    collect(first, "smoke", data)
+    shutil.rmtree(data / "smoke" / "offroad_proxy")  # the student committed and shipped, its proxy not
+    assert (data / "smoke" / "offroad" / "er" / "seed0" / "policy.zip").exists()
+    second = tmp_path / "runs_b"
+    results = sweep("smoke", second, only=jobs, echo=lines.append, data=data, skip_committed=True)
+    assert [(r["task"], "error" in r) for r in results] == [("offroad_proxy", False)]
+    assert "sweep smoke: 1 proxy students taken from their shipped policies in" in " ".join(lines)
+    trials = [
+        read_json(root / "smoke" / "offroad_proxy" / "er" / "seed0" / "eval.json")["episodes"]
+        for root in (first, second)
+    ]
+    assert trials[0] == trials[1]
+
+
 def test_every_committed_json_file_is_strict_json():
     """NaN, Infinity and -Infinity are not JSON: strict parsers (JavaScript's JSON.parse) refuse them."""
     import json

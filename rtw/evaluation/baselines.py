@@ -8,7 +8,7 @@ from typing import Any
 
 from rtw.envs.offroad.config import OffroadConfig
 from rtw.evaluation.controllers import StraightAtGoalController
-from rtw.evaluation.policies import load_policy
+from rtw.evaluation.policies import load_student
 from rtw.evaluation.protocol import eval_record, evaluate_controller
 from rtw.evaluation.proxy import ProxyConfig, run_proxy
 from rtw.mppi import make_controller
@@ -64,9 +64,10 @@ def evaluate_baseline(task: str, method: str, seed: int, cfg: RunConfig, folder:
 def evaluate_proxy(
     task: str, method: str, seed: int, student: Path, config: ProxyConfig, folder: Path
 ) -> dict[str, Any]:
-    """Run the Table III proxy (``config``) with the trained off-road student of checkpoint ``student``
-    (of ``method``, ``seed``), written to ``folder/eval.json`` (its ``task``: the proxy's result name)."""
-    controller = load_policy(student)
+    """Run the Table III proxy (``config``) with the trained off-road student ``student`` (of ``method``,
+    ``seed``: a run folder or its ``checkpoint.pt``, or a shipped student folder with ``policy.zip``),
+    written to ``folder/eval.json`` (its ``task``: the proxy's result name)."""
+    controller = load_student(student)
     result = {
         "task": task,
         "method": method,

@@ -81,7 +81,7 @@ def run_job(
     t0 = time.perf_counter()
     try:
         if job.kind == "proxy":
-            student = _proxy_student(profile, job, Path(out)) / "checkpoint.pt"
+            student = _proxy_student(profile, job, Path(out))
             result = evaluate_proxy(job.task, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
         elif job.kind == "baseline":
             cfg = profile.run_config(job.task, "er", job.seed)

@@ -4,6 +4,7 @@ copied back in, committed ones left out on request; and the state of every job (
 from __future__ import annotations
 
 import csv
+import shutil
 import statistics
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -22,9 +23,37 @@ def _running(folder: Path) -> bool:
     return lock_is_held(folder / "lock")
 
 
+def shipped_student(profile: Profile, job: Job, data: Path) -> Path | None:
+    """The committed folder of proxy ``job``'s off-road student if it was finished and shipped as an SB3
+    policy (``policy.zip``, :data:`rtw.sweep.collect.SHIPPED_SEEDS`), else ``None``."""
+    folder = Job("offroad", job.method, job.seed).folder(data, profile.result_set)
+    return folder if (folder / "eval.json").exists() and (folder / "policy.zip").exists() else None
+
+
+def bring_shipped_students(profile: Profile, jobs: list[Job], out: Path, data: Path) -> list[Path]:
+    """Copy into ``out`` the shipped students that ``jobs``' proxies drive and that neither ``out`` holds
+    finished nor ``jobs`` trains (so a proxy runs on a machine that never trained its student); returns
+    the folders written."""
+    written = []
+    for job in jobs:
+        src = Job("offroad", job.method, job.seed)
+        if job.kind != "proxy" or src in jobs or job_state(src, out, profile.result_set) == "done":
+            continue
+        shipped = shipped_student(profile, job, data)
+        if shipped is None:
+            continue
+        dest = src.folder(out, profile.result_set)
+        dest.mkdir(parents=True, exist_ok=True)
+        for name in ("config.json", "provenance.json", "policy.zip", "vecnormalize.pkl", "eval.json"):
+            if (shipped / name).exists():  # eval.json last: a folder with it counts as finished
+                shutil.copy2(shipped / name, dest / name)
+        written.append(dest)
+    return written
+
+
 def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, echo: Any = print) -> list[Job]:
     """``jobs`` without those whose results ``data`` holds, nor the proxies of students committed without
-    their checkpoints (a proxy drives its student's checkpoint in ``out``); says what it left out."""
+    their checkpoints or a shipped policy (a proxy drives its student from ``out``); says what it left out."""
     committed = [j for j in jobs if (j.folder(data, profile.result_set) / "eval.json").exists()]
     if committed:
         echo(f"sweep {profile.name}: leaving out {len(committed)} runs committed in {data}/")
@@ -35,11 +64,12 @@ def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, 
         if j.kind == "proxy"
         and (src := Job("offroad", j.method, j.seed)) not in jobs
         and job_state(src, out, profile.result_set) != "done"
+        and shipped_student(profile, j, data) is None
     ]
     if orphans:
         echo(
             f"sweep {profile.name}: leaving out {len(orphans)} proxy runs whose students are committed without "
-            "their checkpoints (retrain them to run it: drop --skip-committed)"
+            "their checkpoints or a shipped policy (retrain them to run it: drop --skip-committed)"
         )
     return [j for j in jobs if j not in orphans]
 
@@ -107,6 +137,8 @@ def plan_sweep(
                 echo(f"sweep {profile.name}: resuming {len(picked)} runs parked in {Path(data) / INFLIGHT}")
             for folder in stale:
                 echo(f"sweep {profile.name}: not resuming {folder}: parked with another config (delete it to retrain)")
+            if brought := bring_shipped_students(profile, jobs, out, Path(data)):
+                echo(f"sweep {profile.name}: {len(brought)} proxy students taken from their shipped policies in {data}")
         todo = [j for j in jobs if job_state(j, out, profile.result_set) != "done"]
         if data is not None and not skip_committed:
             again = [j for j in todo if (j.folder(Path(data), profile.result_set) / "eval.json").exists()]
