@@ -32,9 +32,13 @@ def test_smoke_sweep_runs_end_to_end_and_resumes_only_missing(tmp_path):
     sweep("smoke", tmp_path, workers=1, only=first, echo=lines.append)
     assert all(job_state(j, tmp_path, "smoke") == "done" for j in first)
     stamps = {j: (j.folder(tmp_path, "smoke") / "eval.json").stat().st_mtime_ns for j in first}
+    # the proxies of the off-road students trained so far ran with them
+    proxies = [Job("offroad_proxy", j.method, j.seed) for j in first if j.task == "offroad"]
+    assert proxies and all(job_state(j, tmp_path, "smoke") == "done" for j in proxies)
+    left = [j for j in jobs if job_state(j, tmp_path, "smoke") != "done"]
     lines.clear()
     results = sweep("smoke", tmp_path, workers=2, echo=lines.append)
-    assert len(results) == len(jobs) - len(first)
+    assert len(results) == len(left) == len(jobs) - len(first) - len(proxies)
     assert all("error" not in r for r in results), results
     assert all(job_state(j, tmp_path, "smoke") == "done" for j in jobs)
     assert all((j.folder(tmp_path, "smoke") / "eval.json").stat().st_mtime_ns == stamps[j] for j in first)
@@ -482,8 +486,9 @@ def test_skip_committed_trains_only_what_data_lacks(tmp_path):
 
 
 def test_a_proxy_runs_from_its_students_shipped_policy_on_a_machine_that_never_trained_it(tmp_path):
-    """With --skip-committed, a proxy whose student is committed with a shipped policy (seed 0) runs from it,
-    and gives the same trials as from the student's checkpoint."""
+    """An off-road student's proxy runs as soon as it is trained (its checkpoint is here then); with
+    --skip-committed, a proxy whose student is committed with a shipped policy (seed 0) runs from that policy,
+    and gives the same trials as from the checkpoint."""
     import shutil
 
     from rtw.runs.files import read_json
@@ -491,7 +496,8 @@ def test_a_proxy_runs_from_its_students_shipped_policy_on_a_machine_that_never_t
 
     jobs = [Job("offroad", "er", 0), Job("offroad_proxy", "er", 0)]
     first, data, lines = tmp_path / "runs_a", tmp_path / "data", []
-    assert all("error" not in r for r in sweep("smoke", first, only=jobs, echo=lines.append, data=None))
+    assert all("error" not in r for r in sweep("smoke", first, only=jobs[:1], echo=lines.append, data=None))
+    assert job_state(jobs[1], first, "smoke") == "done"  # run right after its student, not by a job of its own
     collect(first, "smoke", data)
     shutil.rmtree(data / "smoke" / "offroad_proxy")  # the student committed and shipped, its proxy not
     assert (data / "smoke" / "offroad" / "er" / "seed0" / "policy.zip").exists()

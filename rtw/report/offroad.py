@@ -127,6 +127,7 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
     written += _paired(data_dir, out, profile, "offroad_paired")
     if profile != PAPER_PROFILE:
         written += _paired(data_dir, out, PAPER_PROFILE, "offroad_paper_paired")
+        written += _offroad_table3(data_dir, out, PAPER_PROFILE)
     written += _offroad_table2(
         data_dir,
         out,
@@ -257,3 +258,25 @@ def _paired(data_dir: Path, out: Path, profile: str, stem: str) -> list[Path]:
     title = f"Off-road success differences paired by terrain ({profile})"
     footer = bootstrap_footer(data_dir, folders)
     return write_table(out, stem, t, paired_display(t), title, folders_label(data_dir, folders), note, footer)
+
+
+def _offroad_table3(data_dir: Path, out: Path, profile: str) -> list[Path]:
+    """``table3_<profile>.{csv,md,tex}``: Table III's simulation proxy of result set ``profile``'s students, if
+    any has run."""
+    if not (data_dir / profile / "offroad_proxy").exists():
+        return []
+    from rtw.report.build import proxy_friction_note
+
+    rs = load(data_dir, profile)
+    t3 = tables.table3(rs)
+    note = (
+        "**Simulation proxy**, not the paper's physical experiment: 5 randomised trials per trained off-road "
+        "student on an unseen, harder rock garden (`[proxy]` of the profile). The paper's columns are the real "
+        "robot (Verti-4-Wheeler, 5 trials per policy). A student's proxy runs when it finishes, on the machine "
+        "that trained it, or later from its shipped policy: students of seeds trained on a machine that is gone "
+        "and not shipped have none.\n\n" + proxy_friction_note(data_dir, profile)
+    )
+    folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] in ("offroad", "offroad_proxy")]
+    title = f"Table III (simulation proxy), off-road as the paper specifies it ({profile})"
+    footer = bootstrap_footer(data_dir, folders)
+    return write_table(out, f"table3_{profile}", t3, tables.table3_display(t3), title, rs.label(), note, footer)

@@ -13,7 +13,7 @@ from rtw.evaluation.baselines import evaluate_baseline, evaluate_proxy
 from rtw.runs import interrupt
 from rtw.runs.files import config_diff, defined, read_json
 from rtw.sweep.locks import lock_is_held, take_lock
-from rtw.sweep.profiles import Job, Profile, load_profile, validate_job
+from rtw.sweep.profiles import PROXY_TASK, Job, Profile, load_profile, validate_job
 from rtw.train.loop import train
 
 
@@ -90,6 +90,8 @@ def run_job(
             cfg = profile.run_config(job.task, job.method, job.seed)
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
             result = read_json(run.dir / "eval.json")
+            if job.task == "offroad" and not extend and Job(PROXY_TASK, job.method, job.seed) in profile.jobs():
+                _proxy_now(profile, job, Path(out))
     finally:
         (folder / "lock").unlink(missing_ok=True)
     return _job_summary(job, result, time.perf_counter() - t0)
@@ -109,6 +111,21 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
         **returns,
         "wall_s": wall_s,
     }
+
+
+def _proxy_now(profile: Profile, job: Job, out: Path) -> None:
+    """The Table III proxy of off-road student ``job``, just trained, while its checkpoint is on this machine
+    (finished runs keep only small files in data/; the sweep's own proxy job then finds it done)."""
+    folder = Job(PROXY_TASK, job.method, job.seed).folder(out, profile.result_set)
+    folder.mkdir(parents=True, exist_ok=True)
+    if (folder / "eval.json").exists() or not take_lock(folder / "lock"):
+        return
+    try:
+        evaluate_proxy(
+            PROXY_TASK, job.method, job.seed, job.folder(out, profile.result_set), profile.proxy_config(seed=0), folder
+        )
+    finally:
+        (folder / "lock").unlink(missing_ok=True)
 
 
 def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:

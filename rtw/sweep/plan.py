@@ -66,10 +66,18 @@ def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, 
         and job_state(src, out, profile.result_set) != "done"
         and shipped_student(profile, j, data) is None
     ]
-    if orphans:
+    lost = [
+        j for j in orphans if (Job("offroad", j.method, j.seed).folder(data, profile.result_set) / "eval.json").exists()
+    ]
+    if lost:
         echo(
-            f"sweep {profile.name}: leaving out {len(orphans)} proxy runs whose students are committed without "
+            f"sweep {profile.name}: leaving out {len(lost)} proxy runs whose students are committed without "
             "their checkpoints or a shipped policy (retrain them to run it: drop --skip-committed)"
+        )
+    if len(orphans) > len(lost):
+        echo(
+            f"sweep {profile.name}: leaving out {len(orphans) - len(lost)} proxy runs whose students are not "
+            "trained yet (a student's proxy runs when it finishes)"
         )
     return [j for j in jobs if j not in orphans]
 
