@@ -11,6 +11,7 @@ from rtw.analysis.results import (
     final_table,
     iqm,
     progress_table,
+    run_folders,
     steps_to_threshold,
     threshold_summary,
 )
@@ -502,9 +503,17 @@ def test_a_proxy_runs_from_its_students_shipped_policy_on_a_machine_that_never_t
     shutil.rmtree(data / "smoke" / "offroad_proxy")  # the student committed and shipped, its proxy not
     assert (data / "smoke" / "offroad" / "er" / "seed0" / "policy.zip").exists()
     second = tmp_path / "runs_b"
+    partial = jobs[0].folder(second, "smoke")  # an interrupted retrain of the student: left as it is
+    partial.mkdir(parents=True)
+    (partial / "progress.csv").write_text("iteration\n0\n")
     results = sweep("smoke", second, only=jobs, echo=lines.append, data=data, skip_committed=True)
     assert [(r["task"], "error" in r) for r in results] == [("offroad_proxy", False)]
     assert "sweep smoke: 1 proxy students taken from their shipped policies in" in " ".join(lines)
+    assert job_state(jobs[0], second, "smoke") == "partial" and sorted(p.name for p in partial.iterdir()) == [
+        "progress.csv"
+    ]
+    assert (second / "_shipped" / "smoke" / "offroad" / "er" / "seed0" / "policy.zip").exists()
+    assert all("_shipped" not in str(f) for f in run_folders(second))
     trials = [
         read_json(root / "smoke" / "offroad_proxy" / "er" / "seed0" / "eval.json")["episodes"]
         for root in (first, second)

@@ -564,3 +564,25 @@ def test_table3_labels_the_proxy_runs_measured_before_the_friction_fix(tmp_path:
     assert "before the proxy's friction fix of 2026-12-22 (1 of 2 proxy runs)" in proxy_friction_note(tmp_path, "quick")
     write_json(tmp_path / "quick" / "offroad_proxy" / "er" / "seed0" / "eval.json", {"terrain_friction": "base"})
     assert proxy_friction_note(tmp_path, "quick") == ""
+
+
+def test_the_offroad_paper_set_gets_a_table3_of_its_proxy_runs(tmp_path: Path) -> None:
+    """table3_offroad_paper: the proxy trials of that set's students, pooled per method, labelled by the
+    proxy runs it draws from."""
+    import shutil
+
+    from rtw.report.offroad import write_offroad_tables
+    from rtw.runs.files import read_json
+
+    data = tmp_path / "data"
+    src = Path(__file__).resolve().parents[1] / "data" / "offroad_paper" / "offroad_proxy"
+    shutil.copytree(src, data / "offroad_paper" / "offroad_proxy")
+    out = tmp_path / "figures"
+    out.mkdir()
+    assert "table3_offroad_paper.md" in {p.name for p in write_offroad_tables(data, out, "quick")}
+    text = (out / "table3_offroad_paper.md").read_text()
+    for method, label in (("er", "ER"), ("rtw", "RTW")):
+        episodes = [e for f in sorted((src / method).glob("seed*/eval.json")) for e in read_json(f)["episodes"]]
+        wins = sum(e["success"] > 0.5 for e in episodes)
+        assert f"| {label} | {wins}/{len(episodes)} |" in text
+    assert "offroad_proxy" in text.splitlines()[2]  # the label names the proxy runs, not the students'

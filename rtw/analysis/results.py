@@ -31,12 +31,13 @@ RUN_FILES = ("config.json", "progress.csv", "eval.json", "provenance.json")
 
 def run_folders(root: str | Path, profile: str | None = None) -> list[Path]:
     """Every run folder (holding ``eval.json`` or ``progress.csv``) under ``root[/profile]``, except the
-    unfinished runs parked in ``_inflight/`` (:data:`rtw.sweep.parking.INFLIGHT`): they are not results."""
+    unfinished runs parked in ``_inflight/`` (:data:`rtw.sweep.parking.INFLIGHT`) and the shipped students copied
+    to ``_shipped/`` for their proxies (:data:`rtw.sweep.jobs.SHIPPED`): they are not results."""
     base = Path(root) / profile if profile else Path(root)
     if not base.exists():
         raise FileNotFoundError(f"no results folder {base}")
     found = {p.parent for name in ("eval.json", "progress.csv") for p in base.glob(f"**/seed*/{name}")}
-    return sorted(f for f in found if "_inflight" not in f.relative_to(base).parts)
+    return sorted(f for f in found if not {"_inflight", "_shipped"} & set(f.relative_to(base).parts))
 
 
 def _key(folder: Path) -> dict[str, object]:

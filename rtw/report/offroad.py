@@ -276,7 +276,9 @@ def _offroad_table3(data_dir: Path, out: Path, profile: str) -> list[Path]:
         "that trained it, or later from its shipped policy: students of seeds trained on a machine that is gone "
         "and not shipped have none.\n\n" + proxy_friction_note(data_dir, profile)
     )
-    folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] in ("offroad", "offroad_proxy")]
+    proxies = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad_proxy"]
+    students = [f.parents[2] / "offroad" / f.parts[-2] / f.parts[-1] for f in proxies]
     title = f"Table III (simulation proxy), off-road as the paper specifies it ({profile})"
-    footer = bootstrap_footer(data_dir, folders)
-    return write_table(out, f"table3_{profile}", t3, tables.table3_display(t3), title, rs.label(), note, footer)
+    footer = bootstrap_footer(data_dir, students)
+    label = folders_label(data_dir, proxies)
+    return write_table(out, f"table3_{profile}", t3, tables.table3_display(t3), title, label, note, footer)

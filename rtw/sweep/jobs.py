@@ -4,6 +4,7 @@ folder, the config it was trained with against the profile's, and its one-line s
 from __future__ import annotations
 
 import signal
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -115,25 +116,42 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
 
 def _proxy_now(profile: Profile, job: Job, out: Path) -> None:
     """The Table III proxy of off-road student ``job``, just trained, while its checkpoint is on this machine
-    (finished runs keep only small files in data/; the sweep's own proxy job then finds it done)."""
+    (finished runs keep only small files in data/; the sweep's own proxy job then finds it done). A failure
+    is printed, not raised: the training result stands and the proxy job runs it again."""
     folder = Job(PROXY_TASK, job.method, job.seed).folder(out, profile.result_set)
+    if interrupt.stop_pending() or (folder / "eval.json").exists():
+        return
     folder.mkdir(parents=True, exist_ok=True)
-    if (folder / "eval.json").exists() or not take_lock(folder / "lock"):
+    if not take_lock(folder / "lock"):
         return
     try:
-        evaluate_proxy(
-            PROXY_TASK, job.method, job.seed, job.folder(out, profile.result_set), profile.proxy_config(seed=0), folder
+        if not (folder / "eval.json").exists():  # another process may have finished it before the lock
+            student = job.folder(out, profile.result_set) / "checkpoint.pt"
+            evaluate_proxy(PROXY_TASK, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
+    except Exception as exc:  # the proxy job retries it; the finished training is not to be reported failed
+        print(
+            f"proxy of offroad/{job.method}/seed{job.seed} not run now ({exc!r}); its own job runs it", file=sys.stderr
         )
     finally:
         (folder / "lock").unlink(missing_ok=True)
 
 
+SHIPPED = "_shipped"
+"""``<out>/_shipped/<result set>/offroad/<method>/seed<k>/``: committed students' shipped policies copied for
+their proxies (:func:`rtw.sweep.plan.bring_shipped_students`), outside the run tree: never a run."""
+
+
 def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:
-    """The run folder of the off-road student that proxy ``job`` drives; ``ValueError`` if it is not done."""
+    """What proxy ``job`` drives: its off-road student's ``checkpoint.pt`` if ``out`` has the run finished,
+    else a shipped copy of it in ``<out>/_shipped/``; ``ValueError`` if neither."""
     source = Job("offroad", job.method, job.seed)
-    if job_state(source, out, profile.result_set) != "done":
-        raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
-    return source.folder(out, profile.result_set)
+    checkpoint = source.folder(out, profile.result_set) / "checkpoint.pt"
+    if job_state(source, out, profile.result_set) == "done" and checkpoint.exists():
+        return checkpoint
+    shipped = source.folder(out / SHIPPED, profile.result_set)
+    if (shipped / "policy.zip").exists():
+        return shipped
+    raise ValueError(f"the proxy needs the finished run offroad/{job.method}/seed{job.seed} first")
 
 
 def _run_job_safely(profile_name: str, job: Job, out: str) -> dict[str, Any]:

@@ -4,6 +4,7 @@ copied back in, committed ones left out on request; and the state of every job (
 from __future__ import annotations
 
 import csv
+import os
 import shutil
 import statistics
 from collections.abc import Iterable
@@ -11,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rtw.sweep.jobs import _refuse_changed, config_change, job_state
+from rtw.sweep.jobs import SHIPPED, _refuse_changed, config_change, job_state
 from rtw.sweep.locks import lock_is_held
 from rtw.sweep.parking import INFLIGHT, parked, unpark
 from rtw.sweep.profiles import Job, Profile, load_profile, profile_names, validate_job
@@ -25,28 +26,32 @@ def _running(folder: Path) -> bool:
 
 def shipped_student(profile: Profile, job: Job, data: Path) -> Path | None:
     """The committed folder of proxy ``job``'s off-road student if it was finished and shipped as an SB3
-    policy (``policy.zip``, :data:`rtw.sweep.collect.SHIPPED_SEEDS`), else ``None``."""
-    folder = Job("offroad", job.method, job.seed).folder(data, profile.result_set)
-    return folder if (folder / "eval.json").exists() and (folder / "policy.zip").exists() else None
+    policy (``policy.zip``, :data:`rtw.sweep.collect.SHIPPED_SEEDS`) under the profile's config, else ``None``."""
+    src = Job("offroad", job.method, job.seed)
+    folder = src.folder(data, profile.result_set)
+    if not ((folder / "eval.json").exists() and (folder / "policy.zip").exists()):
+        return None
+    return None if config_change(profile, src, data) else folder
 
 
 def bring_shipped_students(profile: Profile, jobs: list[Job], out: Path, data: Path) -> list[Path]:
-    """Copy into ``out`` the shipped students that ``jobs``' proxies drive and that neither ``out`` holds
-    finished nor ``jobs`` trains (so a proxy runs on a machine that never trained its student); returns
-    the folders written."""
+    """Copy to ``<out>/_shipped/`` the shipped students that ``jobs``' proxies drive and that ``out`` has no
+    finished run of nor ``jobs`` trains, so that a proxy runs on a machine that never trained its student
+    (:func:`rtw.sweep.jobs._proxy_student`); returns the folders written."""
     written = []
     for job in jobs:
         src = Job("offroad", job.method, job.seed)
         if job.kind != "proxy" or src in jobs or job_state(src, out, profile.result_set) == "done":
             continue
         shipped = shipped_student(profile, job, data)
-        if shipped is None:
+        dest = src.folder(out / SHIPPED, profile.result_set)
+        if shipped is None or (dest / "policy.zip").exists():
             continue
-        dest = src.folder(out, profile.result_set)
         dest.mkdir(parents=True, exist_ok=True)
-        for name in ("config.json", "provenance.json", "policy.zip", "vecnormalize.pkl", "eval.json"):
-            if (shipped / name).exists():  # eval.json last: a folder with it counts as finished
-                shutil.copy2(shipped / name, dest / name)
+        for name in ("vecnormalize.pkl", "config.json", "policy.zip"):  # policy.zip last: it marks the copy whole
+            if (shipped / name).exists():
+                shutil.copy2(shipped / name, dest / f"{name}.tmp")
+                os.replace(dest / f"{name}.tmp", dest / name)
         written.append(dest)
     return written
 
