@@ -554,7 +554,7 @@ def test_paired_by_instance_pairs_terrains_and_matches_seeds() -> None:
 
 def test_table3_labels_the_proxy_runs_measured_before_the_friction_fix(tmp_path: Path) -> None:
     """Proxy results without ``terrain_friction`` (before 2026-12-22) are counted in Table III's label."""
-    from rtw.report.build import proxy_friction_note
+    from rtw.report.resultset import proxy_friction_note
     from rtw.runs.files import write_json
 
     for seed, fixed in ((0, False), (1, True)):

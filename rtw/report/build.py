@@ -22,10 +22,9 @@ from rtw.report.offroad import PAPER_PROFILE, write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
 from rtw.report.readmes import figures_readme, update_report
-from rtw.report.resultset import ResultSet, bootstrap_footer, folders_label, load
+from rtw.report.resultset import ResultSet, bootstrap_footer, folders_label, load, proxy_friction_note
 from rtw.report.teacher_signal import STEM as SIGNAL_STEM
 from rtw.report.teacher_signal import compact_display, write_teacher_signal
-from rtw.runs.files import read_json
 
 
 @dataclass
@@ -79,22 +78,6 @@ def table2(r: Report) -> None:
     title = "Table II: results (mean ± std over seeds)"
     r.written += write_table(r.out, "table2_results", t2, disp2, title, r.label, t2_note, r.footer)
     r.shared.update(table2=t2, table2_display=disp2)
-
-
-def proxy_friction_note(data_dir: str | Path, profile: str) -> str:
-    """The label of Table III when some of its proxy runs predate the friction fix of 2026-12-22, or ``""``."""
-    from rtw.evaluation.proxy import friction_fixed
-
-    runs = [f for f in results.run_folders(data_dir, profile) if f.parts[-3] == "offroad_proxy"]
-    old = [f for f in runs if (f / "eval.json").exists() and not friction_fixed(read_json(f / "eval.json"))]
-    if not old:
-        return ""
-    count = f"all {len(runs)}" if len(old) == len(runs) else f"{len(old)} of {len(runs)}"
-    return (
-        f"Measured before the proxy's friction fix of 2026-12-22 ({count} proxy runs): the terrain kept the "
-        "first trial's friction draw, so trials 2-5 met the tyre-terrain friction scaled by both draws "
-        '(`docs/decisions.md`, "Table III proxy: the friction draw"). Kept as measured.\n\n'
-    )
 
 
 def table3(r: Report) -> None:

@@ -13,7 +13,7 @@ from rtw.analysis.calibration import RUN_MINUTES_MAX, offroad_calibration
 from rtw.analysis.results import episode_table, paired_by_instance, run_folders
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
-from rtw.report.resultset import bootstrap_footer, folders_label, load
+from rtw.report.resultset import bootstrap_footer, folders_label, load, proxy_friction_note
 
 V1_PROFILE = "offroad_v1"
 PAPER_PROFILE = "offroad_paper"
@@ -265,8 +265,6 @@ def _offroad_table3(data_dir: Path, out: Path, profile: str) -> list[Path]:
     any has run."""
     if not (data_dir / profile / "offroad_proxy").exists():
         return []
-    from rtw.report.build import proxy_friction_note
-
     rs = load(data_dir, profile)
     t3 = tables.table3(rs)
     note = (

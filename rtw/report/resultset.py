@@ -157,6 +157,22 @@ def bootstrap_footer(root: str | Path, folders: Iterable[Path]) -> str:
     )
 
 
+def proxy_friction_note(data_dir: str | Path, profile: str) -> str:
+    """The label of Table III when some of its proxy runs predate the friction fix of 2026-12-22, or ``""``."""
+    from rtw.evaluation.proxy import friction_fixed
+
+    runs = [f for f in results.run_folders(data_dir, profile) if f.parts[-3] == "offroad_proxy"]
+    old = [f for f in runs if (f / "eval.json").exists() and not friction_fixed(read_json(f / "eval.json"))]
+    if not old:
+        return ""
+    count = f"all {len(runs)}" if len(old) == len(runs) else f"{len(old)} of {len(runs)}"
+    return (
+        f"Measured before the proxy's friction fix of 2026-12-22 ({count} proxy runs): the terrain kept the "
+        "first trial's friction draw, so trials 2-5 met the tyre-terrain friction scaled by both draws "
+        '(`docs/decisions.md`, "Table III proxy: the friction draw"). Kept as measured.\n\n'
+    )
+
+
 def profiles_in(data_dir: str | Path) -> list[str]:
     """Result sets under ``data_dir`` that hold at least one run, in :data:`PREFERRED_PROFILES` order, then by
     profile name: a profile's folder (``quick``), or one inside a group folder as ``rtw/profiles/`` groups
