@@ -92,7 +92,7 @@ def run_job(
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
             result = read_json(run.dir / "eval.json")
             if job.task == "offroad" and not extend and Job(PROXY_TASK, job.method, job.seed) in profile.jobs():
-                _proxy_now(profile, job, Path(out))
+                _proxy_now(profile_name, job, Path(out))
     finally:
         (folder / "lock").unlink(missing_ok=True)
     return _job_summary(job, result, time.perf_counter() - t0)
@@ -114,26 +114,19 @@ def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, A
     }
 
 
-def _proxy_now(profile: Profile, job: Job, out: Path) -> None:
+def _proxy_now(profile_name: str, job: Job, out: Path) -> None:
     """The Table III proxy of off-road student ``job``, just trained, while its checkpoint is on this machine
-    (finished runs keep only small files in data/; the sweep's own proxy job then finds it done). A failure
-    is printed, not raised: the training result stands and the proxy job runs it again."""
-    folder = Job(PROXY_TASK, job.method, job.seed).folder(out, profile.result_set)
-    if interrupt.stop_pending() or (folder / "eval.json").exists():
-        return
-    folder.mkdir(parents=True, exist_ok=True)
-    if not take_lock(folder / "lock"):
+    (finished runs keep only small files in data/): the proxy's own :func:`run_job`, which the sweep's proxy
+    job then finds done. A failure is printed, not raised: the training result stands and the proxy job
+    runs it again."""
+    if interrupt.stop_pending():
         return
     try:
-        if not (folder / "eval.json").exists():  # another process may have finished it before the lock
-            student = job.folder(out, profile.result_set) / "checkpoint.pt"
-            evaluate_proxy(PROXY_TASK, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
+        run_job(profile_name, Job(PROXY_TASK, job.method, job.seed), out)
     except Exception as exc:  # the proxy job retries it; the finished training is not to be reported failed
         print(
             f"proxy of offroad/{job.method}/seed{job.seed} not run now ({exc!r}); its own job runs it", file=sys.stderr
         )
-    finally:
-        (folder / "lock").unlink(missing_ok=True)
 
 
 SHIPPED = "_shipped"
