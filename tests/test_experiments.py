@@ -521,6 +521,40 @@ def test_a_proxy_runs_from_its_students_shipped_policy_on_a_machine_that_never_t
     assert trials[0] == trials[1]
 
 
+def test_a_job_another_sweep_finished_before_the_lock_was_taken_is_not_run_again(tmp_path, monkeypatch):
+    """Two sweeps on one out/: the second lists the proxy unfinished, the first finishes it, then the second
+    takes the lock. It must report the finished result, not drive the student a second time."""
+    job = Job("offroad_proxy", "er", 0)
+    folder = job.folder(tmp_path, "smoke")
+    finished = {"summary": {"success_rate": 0.4, "time_s": 12.0}}
+    real_lock = experiments.take_lock
+
+    def finished_meanwhile(path):
+        (folder / "eval.json").write_text(json.dumps(finished))
+        return real_lock(path)
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("the proxy ran again")
+
+    monkeypatch.setattr(experiments, "take_lock", finished_meanwhile)
+    monkeypatch.setattr(experiments, "_proxy_student", lambda *a: tmp_path / "checkpoint.pt")
+    monkeypatch.setattr(experiments, "evaluate_proxy", must_not_run)
+    summary = experiments.run_job("smoke", job, tmp_path)
+    assert (summary["success_rate"], summary["time_s"], summary["wall_s"]) == (0.4, 12.0, 0.0)
+    assert not (folder / "lock").exists()
+
+
+def test_a_proxy_job_names_its_student_and_the_student_its_proxy():
+    proxy, student = Job("offroad_proxy", "rtw", 3), Job("offroad", "rtw", 3)
+    assert (proxy.student, student.proxy) == (student, proxy)
+    with pytest.raises(ValueError, match="nav/er/seed0 is not an off-road student"):
+        _ = Job("nav", "er", 0).proxy
+    with pytest.raises(ValueError, match="offroad/mppi/seed0 is not an off-road student"):
+        _ = Job("offroad", "mppi", 0).proxy
+    with pytest.raises(ValueError, match="is not a Table III proxy job"):
+        _ = student.student
+
+
 def test_every_committed_json_file_is_strict_json():
     """NaN, Infinity and -Infinity are not JSON: strict parsers (JavaScript's JSON.parse) refuse them."""
     import json

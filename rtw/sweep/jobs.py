@@ -14,7 +14,7 @@ from rtw.evaluation.baselines import evaluate_baseline, evaluate_proxy
 from rtw.runs import interrupt
 from rtw.runs.files import config_diff, defined, read_json
 from rtw.sweep.locks import lock_is_held, take_lock
-from rtw.sweep.profiles import PROXY_TASK, Job, Profile, load_profile, validate_job
+from rtw.sweep.profiles import Job, Profile, load_profile, validate_job
 from rtw.train.loop import train
 
 
@@ -81,6 +81,8 @@ def run_job(
         }
     t0 = time.perf_counter()
     try:
+        if not extend and (folder / "eval.json").exists():  # finished by another process before the lock was taken
+            return _job_summary(job, read_json(folder / "eval.json"), 0.0)
         if job.kind == "proxy":
             student = _proxy_student(profile, job, Path(out))
             result = evaluate_proxy(job.task, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
@@ -91,7 +93,7 @@ def run_job(
             cfg = profile.run_config(job.task, job.method, job.seed)
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
             result = read_json(run.dir / "eval.json")
-            if job.task == "offroad" and not extend and Job(PROXY_TASK, job.method, job.seed) in profile.jobs():
+            if job.task == "offroad" and not extend and job.proxy in profile.jobs():
                 _proxy_now(profile_name, job, Path(out))
     finally:
         (folder / "lock").unlink(missing_ok=True)
@@ -122,7 +124,7 @@ def _proxy_now(profile_name: str, job: Job, out: Path) -> None:
     if interrupt.stop_pending():
         return
     try:
-        run_job(profile_name, Job(PROXY_TASK, job.method, job.seed), out)
+        run_job(profile_name, job.proxy, out)
     except Exception as exc:  # the proxy job retries it; the finished training is not to be reported failed
         print(
             f"proxy of offroad/{job.method}/seed{job.seed} not run now ({exc!r}); its own job runs it", file=sys.stderr
@@ -137,7 +139,7 @@ their proxies (:func:`rtw.sweep.plan.bring_shipped_students`), outside the run t
 def _proxy_student(profile: Profile, job: Job, out: Path) -> Path:
     """What proxy ``job`` drives: its off-road student's ``checkpoint.pt`` if ``out`` has the run finished,
     else a shipped copy of it in ``<out>/_shipped/``; ``ValueError`` if neither."""
-    source = Job("offroad", job.method, job.seed)
+    source = job.student
     checkpoint = source.folder(out, profile.result_set) / "checkpoint.pt"
     if job_state(source, out, profile.result_set) == "done" and checkpoint.exists():
         return checkpoint

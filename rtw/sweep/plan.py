@@ -27,7 +27,7 @@ def _running(folder: Path) -> bool:
 def shipped_student(profile: Profile, job: Job, data: Path) -> Path | None:
     """The committed folder of proxy ``job``'s off-road student if it was finished and shipped as an SB3
     policy (``policy.zip``, :data:`rtw.sweep.collect.SHIPPED_SEEDS`) under the profile's config, else ``None``."""
-    src = Job("offroad", job.method, job.seed)
+    src = job.student
     folder = src.folder(data, profile.result_set)
     if not ((folder / "eval.json").exists() and (folder / "policy.zip").exists()):
         return None
@@ -40,9 +40,9 @@ def bring_shipped_students(profile: Profile, jobs: list[Job], out: Path, data: P
     (:func:`rtw.sweep.jobs._proxy_student`); returns the folders written."""
     written = []
     for job in jobs:
-        src = Job("offroad", job.method, job.seed)
-        if job.kind != "proxy" or src in jobs or job_state(src, out, profile.result_set) == "done":
+        if job.kind != "proxy" or job.student in jobs or job_state(job.student, out, profile.result_set) == "done":
             continue
+        src = job.student
         shipped = shipped_student(profile, job, data)
         dest = src.folder(out / SHIPPED, profile.result_set)
         if shipped is None or (dest / "policy.zip").exists():
@@ -67,13 +67,11 @@ def without_committed(profile: Profile, jobs: list[Job], out: Path, data: Path, 
         j
         for j in jobs
         if j.kind == "proxy"
-        and (src := Job("offroad", j.method, j.seed)) not in jobs
+        and (src := j.student) not in jobs
         and job_state(src, out, profile.result_set) != "done"
         and shipped_student(profile, j, data) is None
     ]
-    lost = [
-        j for j in orphans if (Job("offroad", j.method, j.seed).folder(data, profile.result_set) / "eval.json").exists()
-    ]
+    lost = [j for j in orphans if (j.student.folder(data, profile.result_set) / "eval.json").exists()]
     if lost:
         echo(
             f"sweep {profile.name}: leaving out {len(lost)} proxy runs whose students are committed without "

@@ -59,6 +59,20 @@ class Job:
             return "proxy"
         return "baseline" if self.method in CONTROLLER_METHODS else "train"
 
+    @property
+    def student(self) -> Job:
+        """The off-road training run that this proxy job drives (for a proxy job only)."""
+        if self.kind != "proxy":
+            raise ValueError(f"{self.task}/{self.method}/seed{self.seed} is not a Table III proxy job")
+        return Job("offroad", self.method, self.seed)
+
+    @property
+    def proxy(self) -> Job:
+        """The Table III proxy job that drives this off-road student (for an off-road training job only)."""
+        if self.task != "offroad" or self.kind != "train":
+            raise ValueError(f"{self.task}/{self.method}/seed{self.seed} is not an off-road student")
+        return Job(PROXY_TASK, self.method, self.seed)
+
     def folder(self, out: Path, profile: str) -> Path:
         return Path(out) / profile / self.task / self.method / f"seed{self.seed}"
 
