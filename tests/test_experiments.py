@@ -544,6 +544,23 @@ def test_a_job_another_sweep_finished_before_the_lock_was_taken_is_not_run_again
     assert not (folder / "lock").exists()
 
 
+def test_an_extended_off_road_student_gets_its_proxy_run_again(tmp_path):
+    """After --extend the old proxy result drove a student that no longer exists: it is run again."""
+    from rtw.runs.files import read_json
+
+    profile = tmp_path / "longer.toml"
+    text = 'extends = "smoke"\n[sweep]\ntasks = ["offroad"]\nmethods = ["er"]\nseeds = [0]\n[offroad]\n'
+    profile.write_text(text + "total_timesteps = 256\n")
+    student, out = Job("offroad", "er", 0), tmp_path / "runs"
+    experiments.run_job(str(profile), student, out)
+    proxy_result = student.proxy.folder(out, "longer") / "eval.json"
+    assert read_json(proxy_result)["timesteps"] == 256
+    profile.write_text(text + "total_timesteps = 512\n")
+    experiments.run_job(str(profile), student, out, extend=True)
+    assert read_json(student.folder(out, "longer") / "eval.json")["timesteps"] == 512
+    assert read_json(proxy_result)["timesteps"] == 512
+
+
 def test_a_proxy_job_names_its_student_and_the_student_its_proxy():
     proxy, student = Job("offroad_proxy", "rtw", 3), Job("offroad", "rtw", 3)
     assert (proxy.student, student.proxy) == (student, proxy)

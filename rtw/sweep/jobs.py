@@ -93,7 +93,9 @@ def run_job(
             cfg = profile.run_config(job.task, job.method, job.seed)
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
             result = read_json(run.dir / "eval.json")
-            if job.task == "offroad" and not extend and job.proxy in profile.jobs():
+            if job.task == "offroad" and job.proxy in profile.jobs():
+                if extend:  # the old result drove the student before this extension
+                    (job.proxy.folder(Path(out), profile.result_set) / "eval.json").unlink(missing_ok=True)
                 _proxy_now(profile_name, job, Path(out))
     finally:
         (folder / "lock").unlink(missing_ok=True)
