@@ -544,8 +544,9 @@ def test_a_job_another_sweep_finished_before_the_lock_was_taken_is_not_run_again
     assert not (folder / "lock").exists()
 
 
-def test_an_extended_off_road_student_gets_its_proxy_run_again(tmp_path):
-    """After --extend the old proxy result drove a student that no longer exists: it is run again."""
+def test_an_extended_off_road_student_gets_its_proxy_run_again(tmp_path, monkeypatch):
+    """After --extend the old proxy result drove a student that no longer exists (its ``timesteps`` differ):
+    it is run again, however the extension ended."""
     from rtw.runs.files import read_json
 
     profile = tmp_path / "longer.toml"
@@ -559,6 +560,17 @@ def test_an_extended_off_road_student_gets_its_proxy_run_again(tmp_path):
     experiments.run_job(str(profile), student, out, extend=True)
     assert read_json(student.folder(out, "longer") / "eval.json")["timesteps"] == 512
     assert read_json(proxy_result)["timesteps"] == 512
+    # an extension whose process stops before its proxy ran: the old result is stale, the proxy job reruns it
+    profile.write_text(text + "total_timesteps = 768\n")
+    with monkeypatch.context() as m:
+        m.setattr(experiments, "_proxy_now", lambda *a: None)
+        experiments.run_job(str(profile), student, out, extend=True)
+    assert job_state(student.proxy, out, "longer") == "missing"
+    assert experiments.run_job(str(profile), student.proxy, out)["wall_s"] > 0
+    assert read_json(proxy_result)["timesteps"] == 768 and job_state(student.proxy, out, "longer") == "done"
+    # an extension to the steps it already has changes nothing: its proxy is not run again
+    monkeypatch.setattr(experiments, "evaluate_proxy", lambda *a: pytest.fail("the proxy ran again"))
+    experiments.run_job(str(profile), student, out, extend=True)
 
 
 def test_a_proxy_job_names_its_student_and_the_student_its_proxy():

@@ -36,10 +36,23 @@ def _refuse_changed(folder: Path, change: str) -> ValueError:
     )
 
 
+def finished(job: Job, out: Path, profile: str) -> bool:
+    """Whether ``job``'s run folder holds its result (``eval.json``). A proxy's result counts only if it
+    drove its student as ``out`` now has it finished (the same ``timesteps``): after ``--extend`` it is
+    stale and runs again."""
+    result = job.folder(out, profile) / "eval.json"
+    if not result.exists():
+        return False
+    if job.kind != "proxy":
+        return True
+    student = job.student.folder(out, profile) / "eval.json"
+    return not student.exists() or read_json(result).get("timesteps") == read_json(student).get("timesteps")
+
+
 def job_state(job: Job, out: Path, profile: str) -> str:
-    """``done`` (eval.json), ``running`` (a live process holds the lock), ``partial`` or ``missing``."""
+    """``done`` (:func:`finished`), ``running`` (a live process holds the lock), ``partial`` or ``missing``."""
     folder = job.folder(out, profile)
-    if (folder / "eval.json").exists():
+    if finished(job, out, profile):
         return "done"
     if lock_is_held(folder / "lock"):
         return "running"
@@ -62,15 +75,12 @@ def run_job(
         profile.run_config(job.task, job.method if job.kind == "train" else "er", job.seed)
     profile.check_env(job.task)
     folder = job.folder(Path(out), profile.result_set)
-    if job.kind == "proxy" and not (folder / "eval.json").exists():
+    if job.kind == "proxy" and not finished(job, Path(out), profile.result_set):
         _proxy_student(profile, job, Path(out))
     if extend and job.kind != "train":
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
-    if (folder / "eval.json").exists() and not extend:  # finished (by another sweep since this one listed it)
-        change = config_change(profile, job, out)
-        if change:
-            raise _refuse_changed(folder, change)
-        return _job_summary(job, read_json(folder / "eval.json"), 0.0)
+    if not extend and (done := _finished_summary(profile, job, Path(out))):  # e.g. by another sweep since
+        return done
     folder.mkdir(parents=True, exist_ok=True)
     if not take_lock(folder / "lock"):
         return {
@@ -81,8 +91,8 @@ def run_job(
         }
     t0 = time.perf_counter()
     try:
-        if not extend and (folder / "eval.json").exists():  # finished by another process before the lock was taken
-            return _job_summary(job, read_json(folder / "eval.json"), 0.0)
+        if not extend and (done := _finished_summary(profile, job, Path(out))):  # before the lock was taken
+            return done
         if job.kind == "proxy":
             student = _proxy_student(profile, job, Path(out))
             result = evaluate_proxy(job.task, job.method, job.seed, student, profile.proxy_config(seed=0), folder)
@@ -94,12 +104,22 @@ def run_job(
             run = train(cfg, folder, resume=True, progress_bar=progress_bar, extend=extend)
             result = read_json(run.dir / "eval.json")
             if job.task == "offroad" and job.proxy in profile.jobs():
-                if extend:  # the old result drove the student before this extension
-                    (job.proxy.folder(Path(out), profile.result_set) / "eval.json").unlink(missing_ok=True)
                 _proxy_now(profile_name, job, Path(out))
     finally:
         (folder / "lock").unlink(missing_ok=True)
     return _job_summary(job, result, time.perf_counter() - t0)
+
+
+def _finished_summary(profile: Profile, job: Job, out: Path) -> dict[str, Any] | None:
+    """The summary of ``job`` if ``out`` holds it :func:`finished` (``ValueError`` if it was trained with
+    another config than the profile's), else ``None``."""
+    folder = job.folder(out, profile.result_set)
+    if not finished(job, out, profile.result_set):
+        return None
+    change = config_change(profile, job, out)
+    if change:
+        raise _refuse_changed(folder, change)
+    return _job_summary(job, read_json(folder / "eval.json"), 0.0)
 
 
 def _job_summary(job: Job, result: dict[str, Any], wall_s: float) -> dict[str, Any]:
