@@ -552,6 +552,41 @@ def test_paired_by_instance_pairs_terrains_and_matches_seeds() -> None:
     assert shown.iloc[2]["Runs"] == "seeds 0-2 / evaluated once"
 
 
+def test_the_seed_by_seed_table_shows_each_run_and_rtws_weights_at_both_ends(tmp_path: Path) -> None:
+    """Per run: success and failure rates, minutes, and RTW's mean weight over its first and last 20
+    iterations; baselines evaluated once are not training runs and are left out."""
+    from rtw.report.offroad import seeds_display, seeds_table
+
+    rng = np.random.default_rng(0)
+    root = tmp_path / "offroad_paper"
+    for method in ("er", "rtw", "mppi"):
+        _write_run(root / "offroad" / method / "seed1", "offroad", method, 1, rng, mppi=method == "mppi")
+    it = np.arange(50)
+    progress = pd.DataFrame(
+        {
+            "iteration": it,
+            "timesteps": (it + 1) * 1000,
+            "wall_s": (it + 1) * 6.0,
+            "cpu_s": (it + 1) * 3.0,
+            "eval_success_rate": np.where(it >= 40, 0.5, 0.1),
+            "w_progress": np.where(it < 20, 0.2, 0.9),
+            "w_tilt": np.where(it < 30, 0.6, 0.1),
+        }
+    )
+    progress.to_csv(root / "offroad" / "rtw" / "seed1" / "progress.csv", index=False)
+    t = seeds_table(root)
+    assert list(zip(t["method"], t["seed"], strict=True)) == [("er", 1), ("rtw", 1)]
+    rtw = t[t["method"] == "rtw"].iloc[0]
+    assert (rtw["w_progress_first"], rtw["w_progress_last"]) == pytest.approx((0.2, 0.9))
+    assert (rtw["w_tilt_first"], rtw["w_tilt_last"]) == pytest.approx((0.6, 0.1))
+    assert (rtw["wall_min"], rtw["cpu_min"], rtw["heldout_last_fifth"]) == pytest.approx((5.0, 2.5, 0.5))
+    er = t[t["method"] == "er"].iloc[0]
+    assert np.isnan(er["w_progress_first"]) and 0.0 <= er["success"] <= 1.0
+    shown = seeds_display(t)
+    assert shown.iloc[1]["w progress"] == "0.20 → 0.90" and shown.iloc[0]["w progress"] == "–"
+    assert shown.iloc[1]["CPU (min)"] == "2" and shown.iloc[1]["Method"] == "RTW"
+
+
 def test_table3_labels_the_proxy_runs_measured_before_the_friction_fix(tmp_path: Path) -> None:
     """Proxy results without ``terrain_friction`` (before 2026-12-22) are counted in Table III's label."""
     from rtw.report.resultset import proxy_friction_note

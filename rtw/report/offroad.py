@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 
 from rtw.analysis.calibration import RUN_MINUTES_MAX, offroad_calibration
-from rtw.analysis.results import episode_table, paired_by_instance, run_folders
+from rtw.analysis.results import episode_table, final_table, paired_by_instance, progress_table, run_folders
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
 from rtw.report.resultset import bootstrap_footer, folders_label, load, proxy_friction_note
@@ -38,6 +38,8 @@ PAIRS = [
     ("mppi", "er"),
 ]
 """The comparisons of :func:`paired_table`, each ``a`` minus ``b``; those whose runs exist are shown."""
+EDGE_ITERATIONS = 20
+""":func:`seeds_table` compares RTW's mean weights over a run's first and last this many iterations."""
 NAMES = {
     "er": "ER",
     "rtw": "RTW",
@@ -107,8 +109,8 @@ def calibration_display(cal: dict) -> pd.DataFrame:
 def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[Path]:
     """``offroad_calibration.*`` and ``offroad_paired.*`` of ``profile``, and beside them the two other off-road
     result sets if they exist: ``offroad_paper_calibration.*``, ``offroad_paper_paired.*`` and
-    ``table2_offroad_paper.*`` (the task as the paper specifies it, with whatever runs are finished) and
-    ``table2_offroad_v1.*`` (the first task)."""
+    ``table2_offroad_paper.*``, ``table3_offroad_paper.*`` and ``offroad_paper_seeds.*`` (the task as the
+    paper specifies it, with whatever runs are finished) and ``table2_offroad_v1.*`` (the first task)."""
     data_dir = Path(data_dir)
     written = _calibration(data_dir, out, profile, "offroad_calibration", ROCKS_SECTION, RUN_MINUTES_MAX)
     if profile != PAPER_PROFILE:
@@ -128,6 +130,7 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
     if profile != PAPER_PROFILE:
         written += _paired(data_dir, out, PAPER_PROFILE, "offroad_paper_paired")
         written += _offroad_table3(data_dir, out, PAPER_PROFILE)
+        written += _seeds(data_dir, out, PAPER_PROFILE, "offroad_paper_seeds")
     written += _offroad_table2(
         data_dir,
         out,
@@ -280,3 +283,92 @@ def _offroad_table3(data_dir: Path, out: Path, profile: str) -> list[Path]:
     footer = bootstrap_footer(data_dir, students)
     label = folders_label(data_dir, proxies)
     return write_table(out, f"table3_{profile}", t3, tables.table3_display(t3), title, label, note, footer)
+
+
+def seeds_table(root: str | Path) -> pd.DataFrame:
+    """One row per finished off-road training run of result set ``root`` (``data/<profile>``): its held-out
+    success and failure rates (fractions), its periodic held-out success over the last fifth of training,
+    its wall-clock and CPU minutes, and for RTW each weight's mean over the first and the last
+    :data:`EDGE_ITERATIONS` iterations (``w_<term>_first``, ``w_<term>_last``)."""
+    final = final_table(root, "offroad")
+    if not len(final):
+        return pd.DataFrame()
+    final = final[~final["method"].isin(BASELINES)]
+    progress = progress_table(root, "offroad")
+    episodes = episode_table(root, "offroad")
+    rows = []
+    for r in final.sort_values(["method", "seed"]).itertuples():
+        run = progress[(progress["method"] == r.method) & (progress["seed"] == r.seed)] if len(progress) else progress
+        eps = episodes[(episodes["method"] == r.method) & (episodes["seed"] == r.seed)]
+        row = {
+            "method": r.method,
+            "seed": int(r.seed),
+            "timesteps": int(r.timesteps),
+            "success": r.success_rate,
+            "rollover": r.rollover_rate,
+            "stuck": r.stuck_rate,
+            "timeout": float(eps["timeout"].mean()) if "timeout" in eps else float("nan"),
+        }
+        periodic = run[run["eval_success_rate"].notna()] if "eval_success_rate" in run else run.iloc[:0]
+        if len(periodic):
+            frac = periodic["timesteps"] / periodic["timesteps"].max()
+            row["heldout_last_fifth"] = float(periodic.loc[frac > 0.8, "eval_success_rate"].mean())
+        for col, name in (("wall_s", "wall_min"), ("cpu_s", "cpu_min")):
+            row[name] = float(run[col].max()) / 60.0 if col in run and len(run) else float("nan")
+        if r.method == "rtw":
+            ordered = run.sort_values("iteration")
+            for col in (c for c in run.columns if c.startswith("w_")):
+                row[f"{col}_first"] = float(ordered[col].head(EDGE_ITERATIONS).mean())
+                row[f"{col}_last"] = float(ordered[col].tail(EDGE_ITERATIONS).mean())
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def seeds_display(t: pd.DataFrame) -> pd.DataFrame:
+    """:func:`seeds_table` for reading: percentages, minutes, and RTW's weights as ``first → last``."""
+
+    def pct(x: float) -> str:
+        return f"{100 * x:.0f}" if pd.notna(x) else "–"
+
+    def minutes(x: float) -> str:
+        return f"{x:.0f}" if pd.notna(x) else "–"
+
+    firsts = [c for c in t.columns if c.startswith("w_") and c.endswith("_first")]
+    terms = [c.removeprefix("w_").removesuffix("_first") for c in firsts]
+    rows = []
+    for r in t.to_dict("records"):
+        row = {
+            "Method": NAMES.get(r["method"], r["method"]),
+            "Seed": r["seed"],
+            "Success (%)": pct(r["success"]),
+            "Rollover (%)": pct(r["rollover"]),
+            "Stuck (%)": pct(r["stuck"]),
+            "Timeout (%)": pct(r["timeout"]),
+            "Held-out success, last fifth of training (%)": pct(r.get("heldout_last_fifth", float("nan"))),
+            "Wall (min)": minutes(r["wall_min"]),
+            "CPU (min)": minutes(r["cpu_min"]),
+        }
+        for term in terms:
+            first, last = r.get(f"w_{term}_first"), r.get(f"w_{term}_last")
+            row[f"w {term}"] = f"{first:.2f} → {last:.2f}" if pd.notna(first) and pd.notna(last) else "–"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _seeds(data_dir: Path, out: Path, profile: str, stem: str) -> list[Path]:
+    """``<stem>.{csv,md,tex}``: :func:`seeds_table` of the off-road runs of ``data/<profile>``, if any."""
+    if not (data_dir / profile / "offroad").exists():
+        return []
+    t = seeds_table(data_dir / profile)
+    if not len(t):
+        return []
+    note = (
+        "Every finished training run on its own: held-out success and how the other episodes ended (100 "
+        "held-out terrains), the periodic held-out success over the last fifth of training, the run's wall-clock "
+        "and CPU minutes (cumulated over resumes; two runs at a time on 2 cores), and for RTW each weight's mean "
+        f"over the first and the last {EDGE_ITERATIONS} iterations (`rtw.report.offroad.seeds_table`). ER holds "
+        "every weight at 1; RR draws them anew each iteration.\n\n"
+    )
+    folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"]
+    title = f"Off-road runs seed by seed ({profile})"
+    return write_table(out, stem, t, seeds_display(t), title, folders_label(data_dir, folders), note)
