@@ -587,6 +587,21 @@ def test_the_seed_by_seed_table_shows_each_run_and_rtws_weights_at_both_ends(tmp
     assert shown.iloc[1]["CPU (min)"] == "2" and shown.iloc[1]["Method"] == "RTW"
 
 
+def test_the_seed_count_rule_asks_for_ten_seeds_only_when_er_and_rtw_overlap_at_five() -> None:
+    from rtw.report.offroad import seed_count_rule
+
+    def runs(er: list[float], rtw: list[float]) -> pd.DataFrame:
+        rows = [("er", x) for x in er] + [("rtw", x) for x in rtw]
+        return pd.DataFrame(rows, columns=["method", "success"])
+
+    close, apart = [0.10, 0.14, 0.18, 0.12, 0.16], [0.60, 0.62, 0.64, 0.61, 0.63]
+    assert "applies at 5 seeds" in seed_count_rule(runs(close[:3], close[:4]))
+    assert seed_count_rule(runs(close, close)).endswith("overlap: the issue's rule asks for 10 seeds of ER and of RTW.")
+    assert seed_count_rule(runs(close, apart)).endswith("do not overlap: the issue's rule asks for no more seeds.")
+    assert seed_count_rule(runs(close * 2, close * 2)).endswith("both have the rule's 10 seeds.")
+    assert "needs ≥ 2 seeds" in seed_count_rule(runs(close, [0.1]))
+
+
 def test_table3_labels_the_proxy_runs_measured_before_the_friction_fix(tmp_path: Path) -> None:
     """Proxy results without ``terrain_friction`` (before 2026-12-22) are counted in Table III's label."""
     from rtw.report.resultset import proxy_friction_note

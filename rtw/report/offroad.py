@@ -10,7 +10,14 @@ from pathlib import Path
 import pandas as pd
 
 from rtw.analysis.calibration import RUN_MINUTES_MAX, offroad_calibration
-from rtw.analysis.results import episode_table, final_table, paired_by_instance, progress_table, run_folders
+from rtw.analysis.results import (
+    bootstrap_ci,
+    episode_table,
+    final_table,
+    paired_by_instance,
+    progress_table,
+    run_folders,
+)
 from rtw.report import tables
 from rtw.report.format import fmt, write_table
 from rtw.report.resultset import bootstrap_footer, folders_label, load, proxy_friction_note
@@ -40,6 +47,8 @@ PAIRS = [
 """The comparisons of :func:`paired_table`, each ``a`` minus ``b``; those whose runs exist are shown."""
 EDGE_ITERATIONS = 20
 """:func:`seeds_table` compares RTW's mean weights over a run's first and last this many iterations."""
+FIRST_SEEDS, MORE_SEEDS = 5, 10
+"""The off-road issue's rule: ER and RTW × 5 seeds first, 10 each if their CIs over seeds then overlap."""
 NAMES = {
     "er": "ER",
     "rtw": "RTW",
@@ -355,6 +364,31 @@ def seeds_display(t: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def seed_count_rule(t: pd.DataFrame) -> str:
+    """The off-road issue's rule on ER's and RTW's seeds (:data:`FIRST_SEEDS`, then :data:`MORE_SEEDS` if
+    their 95 % bootstrap CIs of the success over seeds overlap), applied to :func:`seeds_table` ``t``."""
+    cis, counts = {}, {}
+    for m in ("er", "rtw"):
+        success = t.loc[t["method"] == m, "success"].to_numpy(float) if len(t) else []
+        counts[m], cis[m] = len(success), bootstrap_ci(success)
+    if min(counts.values()) < 2:
+        return "The seed-count rule needs ≥ 2 seeds of ER and of RTW."
+    (lo_e, hi_e), (lo_r, hi_r) = cis["er"], cis["rtw"]
+    overlap = lo_e <= hi_r and lo_r <= hi_e
+    text = (
+        f"ER's success over its {counts['er']} seeds, 95 % bootstrap CI [{100 * lo_e:.0f}, {100 * hi_e:.0f}] %; "
+        f"RTW's over {counts['rtw']}, [{100 * lo_r:.0f}, {100 * hi_r:.0f}] %: they "
+        + ("overlap" if overlap else "do not overlap")
+    )
+    if min(counts.values()) < FIRST_SEEDS:
+        return f"{text}. The issue's rule (10 seeds each if they overlap) applies at {FIRST_SEEDS} seeds of each."
+    if min(counts.values()) >= MORE_SEEDS:
+        return f"{text}; both have the rule's {MORE_SEEDS} seeds."
+    if not overlap:
+        return f"{text}: the issue's rule asks for no more seeds."
+    return f"{text}: the issue's rule asks for {MORE_SEEDS} seeds of ER and of RTW."
+
+
 def _seeds(data_dir: Path, out: Path, profile: str, stem: str) -> list[Path]:
     """``<stem>.{csv,md,tex}``: :func:`seeds_table` of the off-road runs of ``data/<profile>``, if any."""
     if not (data_dir / profile / "offroad").exists():
@@ -371,4 +405,5 @@ def _seeds(data_dir: Path, out: Path, profile: str, stem: str) -> list[Path]:
     )
     folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"]
     title = f"Off-road runs seed by seed ({profile})"
-    return write_table(out, stem, t, seeds_display(t), title, folders_label(data_dir, folders), note)
+    label = folders_label(data_dir, folders)
+    return write_table(out, stem, t, seeds_display(t), title, label, note, seed_count_rule(t))
