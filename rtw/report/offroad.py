@@ -403,7 +403,7 @@ def _seeds(data_dir: Path, out: Path, profile: str, stem: str) -> list[Path]:
         f"over the first and the last {EDGE_ITERATIONS} iterations (`rtw.report.offroad.seeds_table`). ER holds "
         "every weight at 1; RR draws them anew each iteration.\n\n"
     )
-    folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad"]
+    folders = [f for f in run_folders(data_dir, profile) if f.parts[-3] == "offroad" and f.parts[-2] not in BASELINES]
     title = f"Off-road runs seed by seed ({profile})"
     label = folders_label(data_dir, folders)
     return write_table(out, stem, t, seeds_display(t), title, label, note, seed_count_rule(t))
