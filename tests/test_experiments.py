@@ -565,7 +565,7 @@ def test_an_extended_off_road_student_gets_its_proxy_run_again(tmp_path, monkeyp
     with monkeypatch.context() as m:
         m.setattr(experiments, "_proxy_now", lambda *a: None)
         experiments.run_job(str(profile), student, out, extend=True)
-    assert job_state(student.proxy, out, "longer") == "missing"
+    assert job_state(student.proxy, out, "longer") == "stale"
     assert experiments.run_job(str(profile), student.proxy, out)["wall_s"] > 0
     assert read_json(proxy_result)["timesteps"] == 768 and job_state(student.proxy, out, "longer") == "done"
     # an extension to the steps it already has changes nothing: its proxy is not run again

@@ -122,6 +122,7 @@ def _status(args: argparse.Namespace) -> int:
         ),
         "parked": "parked: the next rtw sweep resumes it from its checkpoint",
         "parked-stale": "parked-stale: parked under another config; a sweep will not resume it",
+        "stale": "stale: a proxy result from before its student was extended; the next sweep runs it again",
     }
     for state, text in legend.items():
         if state in counts:

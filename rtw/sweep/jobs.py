@@ -50,12 +50,15 @@ def finished(job: Job, out: Path, profile: str) -> bool:
 
 
 def job_state(job: Job, out: Path, profile: str) -> str:
-    """``done`` (:func:`finished`), ``running`` (a live process holds the lock), ``partial`` or ``missing``."""
+    """``done`` (:func:`finished`), ``running`` (a live process holds the lock), ``stale`` (a proxy's result
+    from before its student was extended: it runs again), ``partial`` or ``missing``."""
     folder = job.folder(out, profile)
     if finished(job, out, profile):
         return "done"
     if lock_is_held(folder / "lock"):
         return "running"
+    if (folder / "eval.json").exists():
+        return "stale"
     if (folder / "checkpoint.pt").exists() or (folder / "progress.csv").exists():
         return "partial"
     return "missing"
