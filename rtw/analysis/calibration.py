@@ -40,6 +40,15 @@ def _success_by_terrain(episodes: pd.DataFrame, method: str) -> pd.DataFrame:
     return sel.pivot_table(index="seed", columns="instance", values="success", aggfunc="mean")
 
 
+def last_two_fifths(run: pd.DataFrame) -> tuple[float, float]:
+    """Mean periodic held-out success of one run (its ``progress.csv`` rows with an evaluation) over the
+    last fifth of training and over the fifth before it, by timesteps."""
+    frac = run["timesteps"] / run["timesteps"].max()
+    last = run.loc[frac > 0.8, "eval_success_rate"].mean()
+    before = run.loc[(frac > 0.6) & (frac <= 0.8), "eval_success_rate"].mean()
+    return float(last), float(before)
+
+
 def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:
     """Mean periodic held-out success of ``method`` in the last fifth of training and the fifth
     before it (by timesteps, each run's own total), averaged over seeds, with a bootstrap CI of the
@@ -47,10 +56,8 @@ def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:
     rows = progress[(progress["method"] == method) & progress["eval_success_rate"].notna()]
     per_seed = []
     for _, run in rows.groupby("seed"):
-        frac = run["timesteps"] / run["timesteps"].max()
-        last = run.loc[frac > 0.8, "eval_success_rate"].mean()
-        before = run.loc[(frac > 0.6) & (frac <= 0.8), "eval_success_rate"].mean()
-        evals = int((frac > 0.6).sum())
+        last, before = last_two_fifths(run)
+        evals = int((run["timesteps"] / run["timesteps"].max() > 0.6).sum())
         per_seed.append((last, before, evals))
     if not per_seed:
         return {"n_seeds": 0}

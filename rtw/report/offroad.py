@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from rtw.analysis.calibration import RUN_MINUTES_MAX, offroad_calibration
+from rtw.analysis.calibration import RUN_MINUTES_MAX, last_two_fifths, offroad_calibration
 from rtw.analysis.results import (
     bootstrap_ci,
     episode_table,
@@ -320,8 +320,7 @@ def seeds_table(root: str | Path) -> pd.DataFrame:
         }
         periodic = run[run["eval_success_rate"].notna()] if "eval_success_rate" in run else run.iloc[:0]
         if len(periodic):
-            frac = periodic["timesteps"] / periodic["timesteps"].max()
-            row["heldout_last_fifth"] = float(periodic.loc[frac > 0.8, "eval_success_rate"].mean())
+            row["heldout_last_fifth"] = last_two_fifths(periodic)[0]
         for col, name in (("wall_s", "wall_min"), ("cpu_s", "cpu_min")):
             row[name] = float(run[col].max()) / 60.0 if col in run and len(run) else float("nan")
         if r.method == "rtw":
