@@ -233,6 +233,22 @@ def test_sweep_skip_committed_trains_and_counts_only_what_data_lacks(tmp_path, c
     assert [job_state(Job("tiny", "er", seed), out, "mine") for seed in (0, 1)] == ["missing", "done"]
 
 
+def test_sweep_seeds_trains_only_the_seeds_named(tmp_path, capsys):
+    profile, out = tmp_path / "mine.toml", tmp_path / "runs"
+    profile.write_text(
+        'extends = "smoke"\n[sweep]\ntasks = ["tiny"]\nmethods = ["er", "rtw"]\nseeds = [0, 1]\n'
+        "[sweep.extra_seeds]\ntiny = { rtw = [2] }\n"
+    )
+    argv = ["sweep", "--profile", str(profile), "--out", str(out), "--workers", "1", "--progress-every", "0"]
+    code, _, err = run([*argv, "--seeds", "2", "1"], capsys)
+    assert code == 0, err
+    states = {(m, s): job_state(Job("tiny", m, s), out, "mine") for m in ("er", "rtw") for s in (0, 1, 2)}
+    assert [k for k, v in states.items() if v == "done"] == [("er", 1), ("rtw", 1), ("rtw", 2)]
+    code, _, err = run([*argv, "--seeds", "7"], capsys)
+    assert code == 2 and "no run of profile 'mine' matches" in err and "--seeds 7" in err, err
+    assert "its seeds 0, 1, 2" in err, err
+
+
 def test_output_paths_that_cannot_be_written_are_refused_before_any_work(tmp_path, capsys):
     a_file = tmp_path / "a_file"
     a_file.write_text("")

@@ -44,7 +44,9 @@ def _sweep(args: argparse.Namespace) -> int:
         n: [
             j
             for j in profile.jobs()
-            if (not args.tasks or j.task in args.tasks) and (not args.methods or j.method in args.methods)
+            if (not args.tasks or j.task in args.tasks)
+            and (not args.methods or j.method in args.methods)
+            and (args.seeds is None or j.seed in args.seeds)
         ]
         for n, profile in chosen.items()
     }
@@ -53,9 +55,11 @@ def _sweep(args: argparse.Namespace) -> int:
         which = ", ".join(repr(p.name) for p in chosen.values())
         raise ValueError(
             f"no run of profile {which} matches --tasks {' '.join(args.tasks or ['(any)'])} "
-            f"--methods {' '.join(args.methods or ['(any)'])}; its tasks are "
-            f"{', '.join(dict.fromkeys(j.task for j in every))} and its methods "
-            f"{', '.join(dict.fromkeys(j.method for j in every))}"
+            f"--methods {' '.join(args.methods or ['(any)'])} "
+            f"--seeds {' '.join(map(str, args.seeds)) if args.seeds is not None else '(any)'}; its tasks are "
+            f"{', '.join(dict.fromkeys(j.task for j in every))}, its methods "
+            f"{', '.join(dict.fromkeys(j.method for j in every))} and its seeds "
+            f"{', '.join(map(str, sorted({j.seed for j in every})))}"
         )
     from tqdm.auto import tqdm
 

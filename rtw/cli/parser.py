@@ -158,7 +158,13 @@ def _add_sweep(sub: Any, tasks: tuple[str, ...], methods: tuple[str, ...]) -> No
         metavar="METHOD",
         help=f"only these methods, of {', '.join(methods)} (default: every method of the profile)",
     )
-
+    s.add_argument(
+        "--seeds",
+        nargs="+",
+        type=_int_at_least(0),
+        metavar="SEED",
+        help="only these seeds (default: every seed of the profile, its extra seeds included)",
+    )
     s.add_argument(
         "--data",
         default="data",
