@@ -267,14 +267,17 @@ def teacher_drift(
     decisions: int = 400,
     reward: str = "constant",
     hide_weights: bool = False,
+    level: float = 0.7,
+    noise: float = 0.036,
     **config: Any,
 ) -> np.ndarray:
     """Drift of the teacher's mean weights on a success rate that ignores them (a diagnostic).
 
-    The success rate is 0.7 (``reward="constant"``) or rises 0.3 -> 0.9 (``"rising"``), plus noise of
-    std 0.036; auxiliary means 0.1 ± 0.01. ``hide_weights`` sets the weight entries of every state to
-    0 (the critic cannot see them). ``config``: :class:`TeacherConfig` fields over Table I's nav
-    teacher. Returns, per weight, the mean weight of the last tenth of decisions minus the first's.
+    The success rate is ``level`` (``reward="constant"``) or rises 0.3 -> 0.9 (``"rising"``), plus
+    Gaussian noise of std ``noise`` (the defaults: the nav success rate's); auxiliary means 0.1 ± 0.01.
+    ``hide_weights`` sets the weight entries of every state to 0 (the critic cannot see them).
+    ``config``: :class:`TeacherConfig` fields over Table I's nav teacher. Returns, per weight, the mean
+    weight of the last tenth of decisions minus the first's.
     """
     if reward not in ("constant", "rising"):
         raise ValueError(f"reward must be 'constant' or 'rising', got {reward!r}")
@@ -286,7 +289,7 @@ def teacher_drift(
         teacher.ask()
         if hide_weights and teacher.current is not None:  # a new decision (not a held one)
             teacher.current["obs"][:n_aux] = 0.0
-        success = (0.7 if reward == "constant" else 0.3 + 0.6 * i / decisions) + rng.normal(0, 0.036)
+        success = (level if reward == "constant" else 0.3 + 0.6 * i / decisions) + rng.normal(0, noise)
         aux = 0.1 + rng.normal(0, 0.01, n_aux)
         teacher.tell(IterationStats(0.0, aux, 100, 4, float(success), 0.0, 1.0))
         if hide_weights:
