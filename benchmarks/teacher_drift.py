@@ -5,8 +5,8 @@ a success rate of 0.7 (``constant``) or rising 0.3 -> 0.9 over the run (``rising
 noise of std 0.036 (the nav success rate's residual noise), auxiliary means 0.1 ± 0.01, whatever the
 weights; Table I's nav teacher (10 transitions per update, 10 epochs, lr 3e-4, γ 0.9, reward lag 1)
 for 400 decisions, and Table I's off-road teacher (2 per update) at ``offroad_paper``'s own reward
-level, noise and decision count. Drift = the policy's mean weight over the last tenth minus the first tenth, per
-weight position, mean ± std over the seeds, and how many seeds rose. Settings: the paper's state,
+level, noise and decision count. Drift = the policy's mean weight over the last tenth minus the first
+tenth, per weight position, mean ± std over the seeds, and how many seeds rose. Settings: the paper's state,
 the weights held centred (``center_weights``), the weights hidden from the state (a diagnostic: set
 to a constant in every frame), and γ = 0 (no bootstrap).
 
@@ -27,6 +27,11 @@ import numpy as np  # noqa: E402
 
 from rtw.method.teacher import teacher_drift  # noqa: E402
 
+# offroad_paper's teacher (2 transitions per update) at its runs' own reward: a success rate of 0.07
+# (the mean teacher reward of its RTW seeds 0-4), consecutive-difference std 0.034 (noise 0.024),
+# for the 199 decisions of a 3 M-step run
+OFFROAD_PAPER = dict(n_aux=4, n_steps=2, level=0.07, noise=0.024, decisions=199)
+
 SETTINGS = {
     "paper K=3": dict(n_aux=3),
     "paper K=4": dict(n_aux=4),
@@ -36,13 +41,8 @@ SETTINGS = {
     "center_weights K=3, rising reward": dict(n_aux=3, reward="rising", center_weights=True),
     "weights hidden K=3": dict(n_aux=3, hide_weights=True),
     "gamma 0 K=3": dict(n_aux=3, gamma=0.0),
-    # offroad_paper's teacher (2 transitions per update) at its runs' own reward: a success rate of 0.07
-    # (the mean teacher reward of its RTW seeds 0-4), consecutive-difference std 0.034 (noise 0.024),
-    # for the 199 decisions of a 3 M-step run
-    "offroad_paper K=4": dict(n_aux=4, n_steps=2, level=0.07, noise=0.024, decisions=199),
-    "offroad_paper center_weights K=4": dict(
-        n_aux=4, n_steps=2, level=0.07, noise=0.024, decisions=199, center_weights=True
-    ),
+    "offroad_paper K=4": OFFROAD_PAPER,
+    "offroad_paper center_weights K=4": {**OFFROAD_PAPER, "center_weights": True},
 }
 
 
