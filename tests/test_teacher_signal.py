@@ -141,6 +141,7 @@ def test_teacher_signal_of_a_result_set_and_its_report(tmp_path: Path) -> None:
     assert {p.name for p in written} == {f"teacher_signal.{e}" for e in ("csv", "md", "tex", "png", "pdf")}
     md = (out / "teacher_signal.md").read_text()
     assert "7.85 (σ_r / b)²" in md and "predate the teacher's bootstrap fix" in md
+    assert "## The teacher's drift over training" in md and "benchmarks/teacher_drift.py" in md
     assert len(shown) == 1 and pd.read_csv(out / "teacher_signal.csv")["task"].eq("nav").all()
 
 
@@ -179,3 +180,36 @@ def test_the_bootstrap_label_names_only_runs_started_before_the_fix(tmp_path: Pa
     assert bootstrap_footer(old, [old / "quick" / "nav" / "er" / "seed0"]) == ""  # no RTW run, no label
     mixed = bootstrap_footer(tmp_path, [*old_runs, *new_runs])
     assert mixed.startswith("RTW runs predate") and "2 of 4 RTW runs" in mixed
+
+
+def test_policy_drift_is_last_tenth_minus_first_tenth_of_the_logged_mean() -> None:
+    n = 50
+    run = synthetic_run(0, 0.0, n=n)
+    run["teacher_mean_w0"] = np.linspace(0.2, 0.7, n)  # rises 0.5
+    run["teacher_mean_w1"] = 0.5  # flat
+    run["teacher_mean_w2"] = np.linspace(0.6, 0.4, n)  # falls 0.2
+    d = ts.policy_drift([run, run.drop(columns=["teacher_mean_w2"])])  # the second run lacks a column: left out
+    assert list(d["term"]) == list(TERMS) and set(d["run"]) == {0}
+    tenth = np.arange(5)
+    first, last = np.linspace(0.2, 0.7, n)[tenth].mean(), np.linspace(0.2, 0.7, n)[-5:].mean()
+    assert d["drift"].iloc[0] == pytest.approx(last - first) and d["drift"].iloc[0] > 0.4
+    assert d["drift"].iloc[1] == pytest.approx(0.0)
+    assert d["drift"].iloc[2] < -0.15
+
+
+def test_drift_setting_replays_the_runs_reward_level_noise_and_budget() -> None:
+    rng = np.random.default_rng(3)
+    runs = []
+    for seed, n in enumerate((200, 200, 180)):
+        p = synthetic_run(seed, 0.0, n=n)
+        p["teacher_reward"] = 0.07 + rng.normal(0, 0.02, n)
+        runs.append((seed, p, {"teacher": {"n_steps": 2}}))
+    setting = ts.drift_setting(runs)
+    assert (setting["n_aux"], setting["n_steps"], setting["decisions"]) == (3, 2, 200)
+    assert setting["level"] == pytest.approx(0.07, abs=0.003)
+    assert setting["noise"] == pytest.approx(0.02, rel=0.1)  # white noise: consecutive differences / sqrt(2)
+    runs[2][2]["teacher"]["n_steps"] = 10
+    with pytest.raises(ValueError, match="n_steps"):
+        ts.drift_setting(runs)
+    with pytest.raises(ValueError, match="teacher_reward"):
+        ts.drift_setting([(0, synthetic_run(0, 0.0, n=20), {})])

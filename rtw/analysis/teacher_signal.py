@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -205,6 +206,48 @@ def rewarded_transitions(progress: pd.DataFrame, config: dict) -> int:
     decision's reward would come from the iteration after the run)."""
     lag = int(config.get("teacher", {}).get("reward_lag", 1))
     return max(len(progress) - lag, 0)
+
+
+def policy_drift(runs: Sequence[pd.DataFrame]) -> pd.DataFrame:
+    """Per run and weight position: the teacher's policy mean (``teacher_mean_w<k>``) over the last tenth of
+    the iterations minus the first tenth, the measure :func:`rtw.method.teacher.teacher_drift` takes of the
+    teacher alone. Columns ``run`` (index in ``runs``), ``position``, ``term``, ``first``, ``last``, ``drift``."""
+    rows = []
+    for i, run in enumerate(runs):
+        terms = weight_terms(run)
+        cols = [f"teacher_mean_w{k}" for k in range(len(terms))]
+        if not set(cols) <= set(run.columns) or len(run) < 2:
+            continue
+        mean = run[cols].to_numpy(float)
+        tenth = max(len(mean) // 10, 1)
+        first, last = np.nanmean(mean[:tenth], axis=0), np.nanmean(mean[-tenth:], axis=0)
+        for k, term in enumerate(terms):
+            rows.append(
+                {"run": i, "position": k, "term": term, "first": first[k], "last": last[k], "drift": last[k] - first[k]}
+            )
+    return pd.DataFrame(rows, columns=["run", "position", "term", "first", "last", "drift"])
+
+
+def drift_setting(found: Sequence[tuple[int, pd.DataFrame, dict]]) -> dict[str, Any]:
+    """The keyword arguments of :func:`rtw.method.teacher.teacher_drift` that replay a task's committed RTW
+    runs (:func:`rtw_runs`) with a reward that ignores the weights: ``n_aux`` (K), ``n_steps`` (the
+    teacher's transitions per update), ``decisions`` (median iterations per run), ``level`` (the mean
+    teacher reward) and ``noise`` (its consecutive-difference std over √2, the white noise that gives it)."""
+    runs = [p for _, p, _ in found if "teacher_reward" in p.columns and len(p) > 1]
+    if not runs:
+        raise ValueError("no RTW run with a teacher_reward column to take a drift setting from")
+    steps = {int(c.get("teacher", {}).get("n_steps", 10)) for _, p, c in found if p is not None}
+    if len(steps) != 1:
+        raise ValueError(f"the runs' teachers differ in n_steps ({sorted(steps)}): one setting cannot replay them")
+    reward = [p["teacher_reward"].to_numpy(float) for p in runs]
+    diffs = np.concatenate([np.diff(r) for r in reward])
+    return {
+        "n_aux": len(weight_terms(runs[0])),
+        "n_steps": steps.pop(),
+        "decisions": int(np.median([len(p) for p in runs])),
+        "level": float(np.nanmean(np.concatenate(reward))),
+        "noise": float(np.nanstd(diffs, ddof=1) / np.sqrt(2)),
+    }
 
 
 def teacher_signal(

@@ -8,6 +8,7 @@ effect (:mod:`rtw.analysis.teacher_signal` computes them from the RTW runs' ``pr
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,16 @@ import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
 from rtw.analysis import results
-from rtw.analysis.teacher_signal import ALPHA, LAGS, POOLED, POWER, teacher_signal, transitions_needed
+from rtw.analysis.teacher_signal import (
+    ALPHA,
+    LAGS,
+    POOLED,
+    POWER,
+    policy_drift,
+    rtw_runs,
+    teacher_signal,
+    transitions_needed,
+)
 from rtw.report.format import fmt, write_table
 from rtw.report.paper import TASK_LABELS
 from rtw.report.plots import save_figure
@@ -121,6 +131,39 @@ def lag_display(detail: pd.DataFrame) -> pd.DataFrame:
             "Bound": pooled["bound"].map(lambda v: fmt(v, 4)),
         }
     )
+
+
+def drift_display(data_dir: str | Path, profile: str, tasks: Sequence[str]) -> pd.DataFrame:
+    """Per task and weight: the teacher's policy mean, first tenth of the iterations -> last tenth, and the
+    drift (last minus first) as mean ± std over seeds (ddof 1) and seeds up
+    (:func:`rtw.analysis.teacher_signal.policy_drift`)."""
+    rows = []
+    for task in tasks:
+        found = rtw_runs(data_dir, profile, task)
+        d = policy_drift([p for _, p, _ in found])
+        for (_, term), g in d.groupby(["position", "term"], sort=True):
+            drift = g["drift"].to_numpy(float)
+            sd = float(np.std(drift, ddof=1)) if len(drift) > 1 else float("nan")
+            rows.append(
+                {
+                    "Task": TASK_LABELS.get(task, task),
+                    "Weight": term,
+                    "Policy mean, first tenth → last tenth (mean over seeds)": (
+                        f"{g['first'].mean():.2f} → {g['last'].mean():.2f}"
+                    ),
+                    "Drift ± std over seeds": f"{drift.mean():+.2f} ± {fmt(sd, 2)}",
+                    "Seeds up": f"{int((drift > 0).sum())} of {len(drift)}",
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+DRIFT_NOTE = (
+    "The teacher's drift: its policy's mean weight (`teacher_mean_w<k>`) over the last tenth of the "
+    "iterations minus the first tenth, per run. The teacher alone, on a reward that ignores `w`, at these runs' "
+    "own decision count, reward level and noise, drifts too: `python benchmarks/teacher_drift.py` "
+    '(docs/decisions.md, "The teacher\'s drift"); a drift here is not by itself a sign of learning.\n\n'
+)
 
 
 NOTE = (
@@ -262,8 +305,9 @@ def write_teacher_signal(
                 power_display(summary),
             ),
             ("Per lag (pooled)", lag_display(detail)),
+            ("The teacher's drift over training", drift_display(data_dir, profile, list(summary["task"]))),
         ]
-        note = NOTE + _verdict(summary)
+        note = NOTE + _verdict(summary) + DRIFT_NOTE
     else:
         parts = [("", pd.DataFrame())]
         note = NOTE + f"- **no RTW runs with the teacher's mean logged under data/{profile}/**\n\n"
