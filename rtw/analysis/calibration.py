@@ -40,13 +40,13 @@ def _success_by_terrain(episodes: pd.DataFrame, method: str) -> pd.DataFrame:
     return sel.pivot_table(index="seed", columns="instance", values="success", aggfunc="mean")
 
 
-def last_two_fifths(run: pd.DataFrame) -> tuple[float, float]:
+def last_two_fifths(run: pd.DataFrame) -> tuple[float, float, int]:
     """Mean periodic held-out success of one run (its ``progress.csv`` rows with an evaluation) over the
-    last fifth of training and over the fifth before it, by timesteps."""
+    last fifth of training and over the fifth before it, by timesteps, and the evaluations in the two."""
     frac = run["timesteps"] / run["timesteps"].max()
     last = run.loc[frac > 0.8, "eval_success_rate"].mean()
     before = run.loc[(frac > 0.6) & (frac <= 0.8), "eval_success_rate"].mean()
-    return float(last), float(before)
+    return float(last), float(before), int((frac > 0.6).sum())
 
 
 def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:
@@ -54,11 +54,7 @@ def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:
     before it (by timesteps, each run's own total), averaged over seeds, with a bootstrap CI of the
     difference over seeds."""
     rows = progress[(progress["method"] == method) & progress["eval_success_rate"].notna()]
-    per_seed = []
-    for _, run in rows.groupby("seed"):
-        last, before = last_two_fifths(run)
-        evals = int((run["timesteps"] / run["timesteps"].max() > 0.6).sum())
-        per_seed.append((last, before, evals))
+    per_seed = [last_two_fifths(run) for _, run in rows.groupby("seed")]
     if not per_seed:
         return {"n_seeds": 0}
     last, before, evals = (np.array(v, dtype=float) for v in zip(*per_seed, strict=True))

@@ -78,12 +78,12 @@ def run_job(
         profile.run_config(job.task, job.method if job.kind == "train" else "er", job.seed)
     profile.check_env(job.task)
     folder = job.folder(Path(out), profile.result_set)
-    if job.kind == "proxy" and not finished(job, Path(out), profile.result_set):
-        _proxy_student(profile, job, Path(out))
     if extend and job.kind != "train":
         raise ValueError(f"only training runs can be extended, not {job.task}/{job.method}")
     if not extend and (done := _finished_summary(profile, job, Path(out))):  # e.g. by another sweep since
         return done
+    if job.kind == "proxy":  # refused before its folder is made if its student is missing
+        _proxy_student(profile, job, Path(out))
     folder.mkdir(parents=True, exist_ok=True)
     if not take_lock(folder / "lock"):
         return {
