@@ -183,33 +183,45 @@ def test_the_bootstrap_label_names_only_runs_started_before_the_fix(tmp_path: Pa
 
 
 def test_policy_drift_is_last_tenth_minus_first_tenth_of_the_logged_mean() -> None:
-    n = 50
-    run = synthetic_run(0, 0.0, n=n)
-    run["teacher_mean_w0"] = np.linspace(0.2, 0.7, n)  # rises 0.5
-    run["teacher_mean_w1"] = 0.5  # flat
-    run["teacher_mean_w2"] = np.linspace(0.6, 0.4, n)  # falls 0.2
-    d = ts.policy_drift([run, run.drop(columns=["teacher_mean_w2"])])  # the second run lacks a column: left out
-    assert list(d["term"]) == list(TERMS) and set(d["run"]) == {0}
-    tenth = np.arange(5)
-    first, last = np.linspace(0.2, 0.7, n)[tenth].mean(), np.linspace(0.2, 0.7, n)[-5:].mean()
-    assert d["drift"].iloc[0] == pytest.approx(last - first) and d["drift"].iloc[0] > 0.4
-    assert d["drift"].iloc[1] == pytest.approx(0.0)
-    assert d["drift"].iloc[2] < -0.15
+    def run_of(n: int) -> pd.DataFrame:
+        run = synthetic_run(0, 0.0, n=n)
+        run["teacher_mean_w0"] = np.linspace(0.2, 0.7, n)  # rises
+        run["teacher_mean_w1"] = 0.5  # flat
+        run["teacher_mean_w2"] = np.linspace(0.6, 0.4, n)  # falls
+        return run
+
+    long, short = run_of(50), run_of(30)  # windows of 5 and 3 rows
+    gap = long.copy()
+    gap.loc[:4, "teacher_mean_w1"] = np.nan  # its first tenth logged no mean: left out
+    d = ts.policy_drift([long, long.drop(columns=["teacher_mean_w2"]), short, gap])
+    assert set(d["run"]) == {0, 2} and list(d["term"].iloc[:3]) == list(TERMS)
+    for i, n, k in ((0, 50, 5), (2, 30, 3)):
+        rise = np.linspace(0.2, 0.7, n)
+        got = d[d["run"] == i]["drift"].to_numpy()
+        assert got[0] == pytest.approx(rise[-k:].mean() - rise[:k].mean())
+        assert got[1] == pytest.approx(0.0)
+        assert got[2] == pytest.approx(-0.4 * got[0])  # falls 0.2 where the first rises 0.5
 
 
 def test_drift_setting_replays_the_runs_reward_level_noise_and_budget() -> None:
     rng = np.random.default_rng(3)
     runs = []
-    for seed, n in enumerate((200, 200, 180)):
+    for seed, n in enumerate((200, 180, 150)):  # median 180, mean 177, max 200
         p = synthetic_run(seed, 0.0, n=n)
-        p["teacher_reward"] = 0.07 + rng.normal(0, 0.02, n)
-        runs.append((seed, p, {"teacher": {"n_steps": 2}}))
+        p["teacher_reward"] = 0.02 + np.linspace(0, 0.1, n) + rng.normal(0, 0.02, n)  # a trend: std != noise
+        runs.append((seed, p, {"teacher": {"n_steps": 2, "reward_lag": 1}}))
     setting = ts.drift_setting(runs)
-    assert (setting["n_aux"], setting["n_steps"], setting["decisions"]) == (3, 2, 200)
-    assert setting["level"] == pytest.approx(0.07, abs=0.003)
-    assert setting["noise"] == pytest.approx(0.02, rel=0.1)  # white noise: consecutive differences / sqrt(2)
-    runs[2][2]["teacher"]["n_steps"] = 10
-    with pytest.raises(ValueError, match="n_steps"):
-        ts.drift_setting(runs)
+    assert (setting["n_aux"], setting["n_steps"], setting["decisions"]) == (3, 2, 180)
+    assert setting["level"] == pytest.approx(0.07, abs=0.004)
+    assert setting["noise"] == pytest.approx(0.02, rel=0.1)  # consecutive differences / sqrt(2), not the std
+    assert np.std(runs[0][1]["teacher_reward"]) > 0.03
+    for key, value, match in (
+        ("n_steps", 10, "n_steps"),
+        ("reward_lag", 0, "reward_lag"),
+        ("hold_iterations", 3, "hold"),
+    ):
+        changed = [*runs[:2], (2, runs[2][1], {"teacher": {**runs[2][2]["teacher"], key: value}})]
+        with pytest.raises(ValueError, match=match):
+            ts.drift_setting(changed)
     with pytest.raises(ValueError, match="teacher_reward"):
         ts.drift_setting([(0, synthetic_run(0, 0.0, n=20), {})])

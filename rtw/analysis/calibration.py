@@ -46,7 +46,7 @@ def last_two_fifths(run: pd.DataFrame) -> tuple[float, float, int]:
     frac = run["timesteps"] / run["timesteps"].max()
     last = run.loc[frac > 0.8, "eval_success_rate"].mean()
     before = run.loc[(frac > 0.6) & (frac <= 0.8), "eval_success_rate"].mean()
-    return float(last), float(before), int((frac > 0.6).sum())
+    return float(last), float(before), int(run.loc[frac > 0.6, "eval_success_rate"].notna().sum())
 
 
 def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:

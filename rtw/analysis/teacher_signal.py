@@ -211,7 +211,8 @@ def rewarded_transitions(progress: pd.DataFrame, config: dict) -> int:
 def policy_drift(runs: Sequence[pd.DataFrame]) -> pd.DataFrame:
     """Per run and weight position: the teacher's policy mean (``teacher_mean_w<k>``) over the last tenth of
     the iterations minus the first tenth, the measure :func:`rtw.method.teacher.teacher_drift` takes of the
-    teacher alone. Columns ``run`` (index in ``runs``), ``position``, ``term``, ``first``, ``last``, ``drift``."""
+    teacher alone. Columns ``run`` (index in ``runs``), ``position``, ``term``, ``first``, ``last``, ``drift``;
+    runs without the columns, or with a tenth that logged no mean, are left out."""
     rows = []
     for i, run in enumerate(runs):
         terms = weight_terms(run)
@@ -220,7 +221,10 @@ def policy_drift(runs: Sequence[pd.DataFrame]) -> pd.DataFrame:
             continue
         mean = run[cols].to_numpy(float)
         tenth = max(len(mean) // 10, 1)
-        first, last = np.nanmean(mean[:tenth], axis=0), np.nanmean(mean[-tenth:], axis=0)
+        head, tail = mean[:tenth], mean[-tenth:]
+        if not (np.isfinite(head).any(axis=0).all() and np.isfinite(tail).any(axis=0).all()):
+            continue
+        first, last = np.nanmean(head, axis=0), np.nanmean(tail, axis=0)
         for k, term in enumerate(terms):
             rows.append(
                 {"run": i, "position": k, "term": term, "first": first[k], "last": last[k], "drift": last[k] - first[k]}
@@ -231,20 +235,29 @@ def policy_drift(runs: Sequence[pd.DataFrame]) -> pd.DataFrame:
 def drift_setting(found: Sequence[tuple[int, pd.DataFrame, dict]]) -> dict[str, Any]:
     """The keyword arguments of :func:`rtw.method.teacher.teacher_drift` that replay a task's committed RTW
     runs (:func:`rtw_runs`) with a reward that ignores the weights: ``n_aux`` (K), ``n_steps`` (the
-    teacher's transitions per update), ``decisions`` (median iterations per run), ``level`` (the mean
-    teacher reward) and ``noise`` (its consecutive-difference std over √2, the white noise that gives it)."""
-    runs = [p for _, p, _ in found if "teacher_reward" in p.columns and len(p) > 1]
-    if not runs:
+    teacher's transitions per update), ``decisions`` (median iterations per run, one decision each),
+    ``level`` (the mean teacher reward) and ``noise`` (its consecutive-difference std over √2, the white
+    noise that gives it). ``ValueError`` if the runs' teachers differ in K, ``n_steps`` or ``reward_lag``, or
+    hold a decision for more than one iteration (``teacher_drift`` then no longer replays them)."""
+    kept = [(p, c.get("teacher", {})) for _, p, c in found if "teacher_reward" in p.columns and len(p) > 1]
+    if not kept:
         raise ValueError("no RTW run with a teacher_reward column to take a drift setting from")
-    steps = {int(c.get("teacher", {}).get("n_steps", 10)) for _, p, c in found if p is not None}
-    if len(steps) != 1:
-        raise ValueError(f"the runs' teachers differ in n_steps ({sorted(steps)}): one setting cannot replay them")
-    reward = [p["teacher_reward"].to_numpy(float) for p in runs]
+    for what, values in (
+        ("weights K", {len(weight_terms(p)) for p, _ in kept}),
+        ("n_steps", {int(t.get("n_steps", 10)) for _, t in kept}),
+        ("reward_lag", {int(t.get("reward_lag", 1)) for _, t in kept}),
+    ):
+        if len(values) != 1:
+            raise ValueError(f"the runs' teachers differ in {what} ({sorted(values)}): one setting cannot replay them")
+    holds = {int(t.get("hold_iterations", 1)) for _, t in kept}
+    if holds != {1}:
+        raise ValueError(f"the runs' teachers hold each decision for {sorted(holds)} iterations: only 1 is replayed")
+    reward = [p["teacher_reward"].to_numpy(float) for p, _ in kept]
     diffs = np.concatenate([np.diff(r) for r in reward])
     return {
-        "n_aux": len(weight_terms(runs[0])),
-        "n_steps": steps.pop(),
-        "decisions": int(np.median([len(p) for p in runs])),
+        "n_aux": len(weight_terms(kept[0][0])),
+        "n_steps": int(kept[0][1].get("n_steps", 10)),
+        "decisions": round(float(np.median([len(p) for p, _ in kept]))),
         "level": float(np.nanmean(np.concatenate(reward))),
         "noise": float(np.nanstd(diffs, ddof=1) / np.sqrt(2)),
     }

@@ -151,7 +151,7 @@ def drift_display(data_dir: str | Path, profile: str, tasks: Sequence[str]) -> p
                     "Policy mean, first tenth → last tenth (mean over seeds)": (
                         f"{g['first'].mean():.2f} → {g['last'].mean():.2f}"
                     ),
-                    "Drift ± std over seeds": f"{drift.mean():+.2f} ± {fmt(sd, 2)}",
+                    "Drift ± std over seeds": f"{round(drift.mean(), 2) + 0.0:+.2f} ± {fmt(sd, 2)}",  # no "-0.00"
                     "Seeds up": f"{int((drift > 0).sum())} of {len(drift)}",
                 }
             )
@@ -159,6 +159,15 @@ def drift_display(data_dir: str | Path, profile: str, tasks: Sequence[str]) -> p
 
 
 DRIFT_NOTE = (
+    "The teacher's drift: its policy's mean weight (`teacher_mean_w<k>`) over the last tenth of the "
+    "iterations minus the first tenth, per run. The teacher alone, on a reward that ignores `w`, drifts too "
+    "(`python benchmarks/teacher_drift.py`: Table I's nav teacher on a success rate of 0.7 for 400 decisions; "
+    "Table I's off-road teacher at `offroad_paper`'s own decision count, reward level and noise; "
+    'docs/decisions.md, "The teacher\'s drift"): a drift here is not by itself a sign of learning.\n\n'
+)
+
+
+NOTE = (
     "The teacher's drift: its policy's mean weight (`teacher_mean_w<k>`) over the last tenth of the "
     "iterations minus the first tenth, per run. The teacher alone, on a reward that ignores `w`, at these runs' "
     "own decision count, reward level and noise, drifts too: `python benchmarks/teacher_drift.py` "
