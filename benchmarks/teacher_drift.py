@@ -51,7 +51,7 @@ SETTINGS = {
     "offroad_paper K=4": {},
     "offroad_paper center_weights K=4": {"center_weights": True},
 }
-FROM_DATA = {"offroad_paper K=4", "offroad_paper center_weights K=4"}
+FROM_DATA = {name for name in SETTINGS if name.startswith("offroad_paper")}  # read from its runs
 
 
 def main() -> None:

@@ -242,11 +242,12 @@ def drift_setting(found: Sequence[tuple[int, pd.DataFrame, dict]]) -> dict[str, 
     kept = [(p, c.get("teacher", {})) for _, p, c in found if "teacher_reward" in p.columns and len(p) > 1]
     if not kept:
         raise ValueError("no RTW run with a teacher_reward column to take a drift setting from")
-    for what, values in (
-        ("weights K", {len(weight_terms(p)) for p, _ in kept}),
-        ("n_steps", {int(t.get("n_steps", 10)) for _, t in kept}),
-        ("reward_lag", {int(t.get("reward_lag", 1)) for _, t in kept}),
-    ):
+    common = {
+        "weights K": {len(weight_terms(p)) for p, _ in kept},
+        "n_steps": {int(t.get("n_steps", 10)) for _, t in kept},
+        "reward_lag": {int(t.get("reward_lag", 1)) for _, t in kept},
+    }
+    for what, values in common.items():
         if len(values) != 1:
             raise ValueError(f"the runs' teachers differ in {what} ({sorted(values)}): one setting cannot replay them")
     holds = {int(t.get("hold_iterations", 1)) for _, t in kept}
@@ -255,8 +256,8 @@ def drift_setting(found: Sequence[tuple[int, pd.DataFrame, dict]]) -> dict[str, 
     reward = [p["teacher_reward"].to_numpy(float) for p, _ in kept]
     diffs = np.concatenate([np.diff(r) for r in reward])
     return {
-        "n_aux": len(weight_terms(kept[0][0])),
-        "n_steps": int(kept[0][1].get("n_steps", 10)),
+        "n_aux": next(iter(common["weights K"])),
+        "n_steps": next(iter(common["n_steps"])),
         "decisions": round(float(np.median([len(p) for p, _ in kept]))),
         "level": float(np.nanmean(np.concatenate(reward))),
         "noise": float(np.nanstd(diffs, ddof=1) / np.sqrt(2)),

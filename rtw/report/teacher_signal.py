@@ -168,14 +168,6 @@ DRIFT_NOTE = (
 
 
 NOTE = (
-    "The teacher's drift: its policy's mean weight (`teacher_mean_w<k>`) over the last tenth of the "
-    "iterations minus the first tenth, per run. The teacher alone, on a reward that ignores `w`, at these runs' "
-    "own decision count, reward level and noise, drifts too: `python benchmarks/teacher_drift.py` "
-    '(docs/decisions.md, "The teacher\'s drift"); a drift here is not by itself a sign of learning.\n\n'
-)
-
-
-NOTE = (
     "Can Table I's teacher see what its decisions do? Per task, from the RTW runs' `progress.csv` "
     "(`rtw.analysis.teacher_signal`): the exploration noise `e_t = w_t − μ_t` (the weights used minus the teacher's "
     "policy mean for that decision) regressed on the change in success `s_t+k − s_t` from the iteration that "
