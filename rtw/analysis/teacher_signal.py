@@ -56,13 +56,18 @@ def weight_terms(run: pd.DataFrame) -> list[str]:
     return [c.removeprefix("w_") for c in run.columns if c.startswith("w_") and run[c].notna().any()]
 
 
+def mean_columns(n_weights: int) -> list[str]:
+    """The ``progress.csv`` columns of the teacher's policy mean, one per weight position."""
+    return [f"teacher_mean_w{k}" for k in range(n_weights)]
+
+
 def exploration_noise(run: pd.DataFrame, terms: Sequence[str] | None = None) -> np.ndarray:
     """``(T, K)``: ``w_t - mu_t`` per iteration and weight position, ``mu_t`` the ``teacher_mean_w<k>`` of
     row ``t - 1`` (the mean logged after iteration ``t - 1``'s ``tell`` is the one iteration ``t`` was asked
     from). Row 0 is NaN, as is every row of a run without ``teacher_mean_w<k>`` columns."""
     terms = list(terms) if terms is not None else weight_terms(run)
     w = run[[f"w_{t}" for t in terms]].to_numpy(float)
-    cols = [f"teacher_mean_w{k}" for k in range(len(terms))]
+    cols = mean_columns(len(terms))
     noise = np.full_like(w, np.nan)
     if set(cols) <= set(run.columns):
         mean = run[cols].to_numpy(float)
@@ -216,7 +221,7 @@ def policy_drift(runs: Sequence[pd.DataFrame]) -> pd.DataFrame:
     rows = []
     for i, run in enumerate(runs):
         terms = weight_terms(run)
-        cols = [f"teacher_mean_w{k}" for k in range(len(terms))]
+        cols = mean_columns(len(terms))
         if not set(cols) <= set(run.columns) or len(run) < 2:
             continue
         mean = run[cols].to_numpy(float)
@@ -281,7 +286,7 @@ def teacher_signal(
     summary, details = [], []
     for task in tasks:
         found = rtw_runs(root, profile, task)
-        runs = [p for _, p, _ in found if {"teacher_mean_w0", "success_rate"} <= set(p.columns)]
+        runs = [p for _, p, _ in found if {*mean_columns(1), "success_rate"} <= set(p.columns)]
         if not runs:
             continue
         detail = signal_table(runs, lags)
