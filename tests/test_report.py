@@ -399,7 +399,7 @@ def test_misspecified_table_pairs_rtw_and_er_by_seed(tmp_path: Path) -> None:
             pd.DataFrame(progress).to_csv(folder / "progress.csv", index=False)
     t = misspecified.misspecified_table(data)
     rtw = t[t["method"] == "rtw"].iloc[0]
-    assert rtw["n_seeds"] == 3 and rtw["success_mean"] == pytest.approx(0.6)
+    assert rtw["n_seeds"] == 3 and rtw["mean"] == pytest.approx(0.6)
     assert rtw["rtw_minus_er"] == pytest.approx(0.4) and rtw["diff_ci_low"] > 0
     assert np.isnan(t[t["method"] == "er"].iloc[0]["rtw_minus_er"])
     fig = misspecified.plot_wrong_term_weight(data)
@@ -636,3 +636,44 @@ def test_the_offroad_paper_set_gets_a_table3_of_its_proxy_runs(tmp_path: Path) -
         wins = sum(e["success"] > 0.5 for e in episodes)
         assert f"| {label} | {wins}/{len(episodes)} |" in text
     assert "offroad_proxy" in text.splitlines()[2]  # the label names the proxy runs, not the students'
+
+
+def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -> None:
+    """Once the rule has chosen a Walker2d wrong expert (here the control cost x100, hand-built ER results),
+    its study is reported by the forward return, with w = 0.5, and the figure draws RTW's weight on ctrl."""
+    from rtw.analysis.wrong_expert import STUDIES
+    from rtw.report import beyond, misspecified
+
+    data, study = tmp_path / "data", STUDIES["walker"]
+
+    def run(profile: str, method: str, seed: int, forward: float, w: float | None = None) -> None:
+        folder = data / profile / "walker" / method / f"seed{seed}"
+        folder.mkdir(parents=True)
+        (folder / "eval.json").write_text(json.dumps({"summary": {"primary_return": forward}, "episodes": []}))
+        if w is not None:
+            progress = {"iteration": [0, 1], "timesteps": [512, 1024], "w_ctrl": [0.5, w], "primary_mean": [0.1, 0.3]}
+            pd.DataFrame(progress).to_csv(folder / "progress.csv", index=False)
+
+    assert misspecified.chosen_studies(data) == []
+    for seed in (0, 1):
+        run(study.correct, "er", seed, 1000.0)
+        for candidate, forward in zip(study.candidates, (900.0, 500.0, 800.0, 100.0), strict=True):
+            run(candidate.profile, "er", seed, forward)
+    (chosen,) = misspecified.chosen_studies(data)
+    assert (chosen.profile, chosen.term, chosen.methods) == (study.study, "ctrl", ("er", "rtw", "half"))
+    for seed in (5, 6, 7):
+        run(study.study, "er", seed, 400.0 + seed)
+        run(study.study, "half", seed, 600.0)
+        run(study.study, "rtw", seed, 700.0 + seed, w=0.1)
+    table = misspecified.misspecified_table(data, study=chosen)
+    rtw = table[(table["profile"] == study.study) & (table["method"] == "rtw")].iloc[0]
+    assert rtw["rtw_minus_er"] == pytest.approx(300.0) and rtw["mean"] == pytest.approx(706.0)
+    assert set(table["method"]) == {"er", "rtw", "half"} and (table["profile"] == study.correct).sum() == 1
+    shown = misspecified.misspecified_display(table)
+    assert "Forward return [95 % CI]" in shown and "w = 0.5" in set(shown["Method"])
+    fig = misspecified.plot_wrong_term_weight(data, study=chosen)
+    (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() > 1.5]
+    np.testing.assert_allclose(line.get_ydata(), [0.5, 0.1])
+    verdicts = beyond.beyond_table(data).set_index(["a_profile", "b_method"])
+    assert verdicts.loc[(study.study, "er"), "verdict"] == "better"
+    assert verdicts.loc[(study.study, "half"), "diff"] == pytest.approx(106.0)

@@ -177,3 +177,27 @@ def test_a_missing_env_package_is_named_before_any_folder_is_made(tmp_path, monk
     err = capsys.readouterr().err
     assert "No module named 'mujoco'" in err and "pip install -e '.[mujoco]'" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_killed_walker_run_resumes_to_the_uninterrupted_one(tmp_path):
+    """The checkpoint holds every env's episode in progress (MuJoCo's integration state, the random
+    stream, the wrapper's sums): a run killed after iteration 8 (last checkpoint at 6) resumes step for
+    step, episodes spanning the iteration boundaries included."""
+    from rtw.runs.checkpoints import load_checkpoint
+    from rtw.train.loop import Run, train
+
+    cfg = load_profile("smoke").run_config("walker", "rtw", 0)
+    cfg.total_timesteps, cfg.checkpoint_every = 10 * 128, 3
+    full = train(cfg, tmp_path / "full")
+    Run(cfg, tmp_path / "killed").train(stop_after_iterations=8)
+    state = load_checkpoint(tmp_path / "killed" / "checkpoint.pt")["env"]
+    assert state["num_envs"] == len(state["envs"]) == 2
+    assert any(s["terms"]["_steps"] > 0 for s in state["envs"])  # saved mid-episode
+    resumed = train(cfg, tmp_path / "killed")
+    times = ["wall_s", "rollout_s", "cpu_s"]
+    pf = pd.read_csv(full.dir / "progress.csv").drop(columns=times)
+    pr = pd.read_csv(resumed.dir / "progress.csv").drop(columns=times)
+    pd.testing.assert_frame_equal(pf, pr)
+    assert (
+        results.read_json(full.dir / "eval.json")["summary"] == results.read_json(resumed.dir / "eval.json")["summary"]
+    )

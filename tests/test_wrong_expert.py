@@ -5,19 +5,23 @@ from pathlib import Path
 
 import pytest
 
-from rtw.analysis.wrong_expert import STUDIES, WrongExpertStudy, choose_wrong_expert
-from rtw.sweep.profiles import load_profile
+from rtw.analysis.wrong_expert import STUDIES, Candidate, WrongExpertStudy, choose_wrong_expert, chosen_candidate
+from rtw.envs import reward_spec
+from rtw.sweep.profiles import PROFILE_DIR, Profile, load_profile
+from rtw.sweep.wrong_expert import check_declared, check_study_profile
 
 
-def _er(root: Path, profile: str, scores: dict[int, float], metric: str = "success_rate") -> None:
+def _er(root: Path, profile: str, scores: dict[int, float], metric: str = "success_rate", task: str = "nav") -> None:
     for seed, score in scores.items():
-        folder = root / profile / "nav" / "er" / f"seed{seed}"
+        folder = root / profile / task / "er" / f"seed{seed}"
         folder.mkdir(parents=True)
         (folder / "eval.json").write_text(json.dumps({"summary": {metric: score}, "episodes": []}))
 
 
 def _study(*names: str) -> WrongExpertStudy:
-    return WrongExpertStudy("nav", "success_rate", "correct", tuple((n, f"change {n}") for n in names), seeds=(0, 1))
+    return WrongExpertStudy(
+        "nav", "success_rate", "correct", tuple(Candidate(n, f"change {n}", "safety") for n in names), seeds=(0, 1)
+    )
 
 
 def test_the_lowest_ratio_that_still_learns_is_chosen(tmp_path: Path) -> None:
@@ -70,7 +74,7 @@ def test_every_declared_candidate_changes_its_one_term_by_its_multiple(task: str
         from rtw.envs.gym_tasks import GYM_TASKS
 
         defaults = GYM_TASKS["walker"].defaults()
-    for profile, change in study.candidates:
+    for profile, change, term in study.candidates:
         prof = load_profile(profile)
         assert prof.methods == ["er"] and tuple(prof.seeds) == study.seeds and prof.tasks == [task]
         cfg = prof.run_config(task, "er", 0)
@@ -80,6 +84,74 @@ def test_every_declared_candidate_changes_its_one_term_by_its_multiple(task: str
             assert changed == {"safety_mode": "time", "safety_coef": multiple}
         else:
             ((key, value),) = changed.items()
-            term = "ctrl_cost_weight" if "control" in change else "healthy_reward"
-            assert key == term and value == pytest.approx(multiple * defaults[term])
+            weight = {"ctrl": "ctrl_cost_weight", "survive": "healthy_reward"}[term]
+            assert key == weight and value == pytest.approx(multiple * defaults[weight])
+        assert term in reward_spec(task).auxiliary
         assert cfg.total_timesteps == base.total_timesteps and cfg.student == base.student
+
+
+def _walker_choice(root: Path) -> None:
+    """Hand-built ER results on which the declared rule picks the control cost at 100x (ratio 0.5)."""
+    study = STUDIES["walker"]
+    _er(root, study.correct, {0: 1000.0, 1: 1000.0}, "primary_return", "walker")
+    for (profile, _, _), score in zip(study.candidates, (900.0, 500.0, 800.0, 100.0), strict=True):
+        _er(root, profile, {0: score, 1: score}, "primary_return", "walker")
+
+
+def _study_profile(tmp_path: Path, candidate: str, methods: str, seeds: str) -> Path:
+    path = tmp_path / "walker_wrong.toml"
+    path.write_text(f'extends = "{PROFILE_DIR / candidate}.toml"\n[sweep]\nmethods = [{methods}]\nseeds = [{seeds}]\n')
+    return path
+
+
+def test_the_chosen_experts_study_is_held_to_the_declaration(tmp_path: Path) -> None:
+    """Its study runs the chosen candidate's terms, ER, RTW and w = 0.5, on seeds the candidates did not
+    (those chose it); before the rule has chosen it cannot run at all."""
+    study, data = STUDIES["walker"], tmp_path / "data"
+    good = ('"er", "rtw", "half"', "5, 6, 7, 8, 9")
+    with pytest.raises(ValueError, match="has chosen no wrong expert for walker"):
+        check_study_profile(data, study, _study_profile(tmp_path, "calibration/walker_wrong_ctrl100", *good))
+    _walker_choice(data)
+    assert chosen_candidate(data, study) == study.candidates[1]
+    prof = check_study_profile(data, study, _study_profile(tmp_path, "calibration/walker_wrong_ctrl100", *good))
+    assert prof.run_config("walker", "rtw", 5).env["ctrl_cost_weight"] == pytest.approx(0.1)
+    for candidate, methods, seeds, problem in (
+        ("calibration/walker_wrong_ctrl30", *good, "not those of the chosen candidate"),
+        ("calibration/walker_wrong_ctrl100", '"er", "rtw"', good[1], r"lack \['half'\]"),
+        ("calibration/walker_wrong_ctrl100", good[0], "0, 1, 2, 3, 4", r"seeds \[0, 1\] are the candidates'"),
+        ("calibration/walker_wrong_ctrl100", good[0], "5, 6, 7", "3 seeds, fewer than 5"),
+    ):
+        with pytest.raises(ValueError, match=problem):
+            check_study_profile(data, study, _study_profile(tmp_path, candidate, methods, seeds))
+
+
+def test_a_sweep_refuses_a_study_profile_that_breaks_the_declaration(tmp_path: Path) -> None:
+    study = STUDIES["walker"]
+    base = load_profile("calibration/walker_wrong_ctrl100")
+    data = {**base.data, "sweep": {**base.data["sweep"], "methods": ["er", "rtw", "half"], "seeds": [0, 1, 2, 3, 4]}}
+    as_study = Profile(data, "walker_wrong", study.study)
+    check_declared(tmp_path, Profile(data, "walker_wrong", "my_own"))  # not the study's result set: not held
+    with pytest.raises(ValueError, match="has chosen no wrong expert"):
+        check_declared(tmp_path, as_study)
+    _walker_choice(tmp_path)
+    with pytest.raises(ValueError, match="are the candidates'"):
+        check_declared(tmp_path, as_study)
+
+
+@pytest.mark.parametrize("task", sorted(STUDIES))
+def test_a_committed_study_profile_keeps_the_declaration(task: str) -> None:
+    """Once written (after the rule has chosen), the built-in study profile passes on the committed results."""
+    study = STUDIES[task]
+    if not (PROFILE_DIR / f"{study.study}.toml").exists():
+        pytest.skip(f"{study.study} is not written yet: the rule has not chosen, or its runs wait for cores")
+    check_study_profile(Path(__file__).resolve().parent.parent / "data", study)
+
+
+def test_every_study_has_its_verdicts_in_the_report() -> None:
+    """The result set a study's runs go to is the one the verdicts beyond the paper read (wrong-RTW vs
+    wrong-ER and vs w = 0.5)."""
+    from rtw.report.beyond import COMPARISONS
+
+    for study in STUDIES.values():
+        against = {c.b.method for c in COMPARISONS if c.a.profile == study.study and c.a.method == "rtw"}
+        assert against == {"er", "half"}, study.study

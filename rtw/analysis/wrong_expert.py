@@ -18,12 +18,17 @@ two means of rates (0.7500000000000001 in floating point) counts as 0.75.
 
 The score is the task's primary measure: held-out success for navigation, the forward term's return per
 episode (``primary_return``) for a Gymnasium walker.
+
+The chosen expert then gets a study of its own (``rtw/profiles/<study>.toml``, written once the rule has
+chosen; :func:`rtw.sweep.wrong_expert.check_study_profile` holds it to the declaration): ER, RTW and w = 0.5
+(:data:`STUDY_METHODS`) with the chosen candidate's terms, on the fresh seeds :data:`STUDY_SEEDS`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -33,18 +38,37 @@ from rtw.analysis.results import scores_by_seed
 HURT_MAX = 0.75
 LEARN_MIN = 0.25
 TOLERANCE = 1e-9
+STUDY_SEEDS = (5, 6, 7, 8, 9)
+"""The chosen expert's study seeds: not the candidates' (0, 1). Training is deterministic, so on those seeds
+the study's ER would repeat the very runs the rule picked for scoring lowest, and wrong-ER would look worse
+than it is."""
+STUDY_METHODS = ("er", "rtw", "half")
+"""ER and RTW with the chosen wrong terms, and w = 0.5 on them. The teacher's weights scale the wrong terms and
+start near 0.5 (half the wrong multiple) where ER has 1 (all of it): w = 0.5 tells what RTW's starting
+point does from what its teacher learns."""
+
+
+class Candidate(NamedTuple):
+    """One mis-weighting to probe: its ER profile, what it changes (``"... xN"``) and the auxiliary term."""
+
+    profile: str
+    change: str
+    term: str
 
 
 @dataclass(frozen=True)
 class WrongExpertStudy:
     """The candidates of one task: ER runs of each ``candidates`` profile (``data/<profile>/<task>/er/``)
-    against the correct expert's ER in ``data/<correct>/<task>/er/``, scored by ``metric``."""
+    against the correct expert's ER in ``data/<correct>/<task>/er/``, scored by ``metric``; the chosen
+    one's runs go to the result set ``study`` (``data/<study>/``)."""
 
     task: str
     metric: str
     correct: str
-    candidates: tuple[tuple[str, str], ...]
-    """(profile, what it mis-weights), in the order ties are broken."""
+    candidates: tuple[Candidate, ...]
+    """In the order ties are broken."""
+    study: str = ""
+    """The result set (and built-in profile name) of the chosen expert's ER, RTW and w = 0.5 runs."""
     seeds: tuple[int, ...] = (0, 1)
     """The seeds every candidate runs (its profile's ``[sweep] seeds``, a test checks) and compares on."""
 
@@ -55,21 +79,23 @@ STUDIES: dict[str, WrongExpertStudy] = {
         "success_rate",
         "quick",
         (
-            ("calibration/nav_wrong_safety_time2", "safety per safe second, x2"),
-            ("calibration/nav_wrong_safety_time4", "safety per safe second, x4"),
-            ("calibration/nav_wrong_safety_time6", "safety per safe second, x6"),
+            Candidate("calibration/nav_wrong_safety_time2", "safety per safe second, x2", "safety"),
+            Candidate("calibration/nav_wrong_safety_time4", "safety per safe second, x4", "safety"),
+            Candidate("calibration/nav_wrong_safety_time6", "safety per safe second, x6", "safety"),
         ),
+        study="misspecified/nav_wrong",
     ),
     "walker": WrongExpertStudy(
         "walker",
         "primary_return",
         "walker",
         (
-            ("calibration/walker_wrong_ctrl30", "control cost x30"),
-            ("calibration/walker_wrong_ctrl100", "control cost x100"),
-            ("calibration/walker_wrong_survive3", "survive reward x3"),
-            ("calibration/walker_wrong_survive10", "survive reward x10"),
+            Candidate("calibration/walker_wrong_ctrl30", "control cost x30", "ctrl"),
+            Candidate("calibration/walker_wrong_ctrl100", "control cost x100", "ctrl"),
+            Candidate("calibration/walker_wrong_survive3", "survive reward x3", "survive"),
+            Candidate("calibration/walker_wrong_survive10", "survive reward x10", "survive"),
         ),
+        study="misspecified/walker_wrong",
     ),
 }
 """The candidates declared before any of them ran (docs/decisions.md)."""
@@ -96,7 +122,7 @@ def choose_wrong_expert(data_dir: str | Path, study: WrongExpertStudy) -> pd.Dat
     root = Path(data_dir)
     correct = scores_by_seed(root, study.correct, study.task, "er", study.metric)
     rows = []
-    for profile, change in study.candidates:
+    for profile, change, _ in study.candidates:
         wrong = scores_by_seed(root, profile, study.task, "er", study.metric)
         status = _status(wrong, correct, study.seeds)
         ok = status == "ok"
@@ -124,3 +150,10 @@ def choose_wrong_expert(data_dir: str | Path, study: WrongExpertStudy) -> pd.Dat
     if table["status"].eq("ok").all() and len(qualify):
         table.loc[qualify["ratio"].idxmin(), "chosen"] = True
     return table
+
+
+def chosen_candidate(data_dir: str | Path, study: WrongExpertStudy) -> Candidate | None:
+    """The candidate :func:`choose_wrong_expert` chooses on the results in ``data_dir``, if any yet."""
+    table = choose_wrong_expert(data_dir, study)
+    picked = table.index[table["chosen"]]
+    return study.candidates[int(picked[0])] if len(picked) else None

@@ -28,6 +28,10 @@ names the ``info`` key of a term that is not ``reward_<term>``. The env's packag
   always 1 for envs that never terminate), ``time_s``, ``n_steps``, ``env_return`` (the env's own reward
   summed: ER's return), ``primary_return`` (the primary term summed), ``return_<term>`` for every term,
   ``distance_m`` (change of ``info["x_position"]`` from reset to the end) and ``avg_speed_mps``.
+- **Resume.** The vec env's ``state_dict()`` holds every env's episode in progress (the wrapper's sums and
+  seed counter, the time limit's step count, the env's random stream and, for a MuJoCo env, the simulator's
+  whole integration state, ``mj_getState(mjSTATE_INTEGRATION)``), so that a run resumed from a checkpoint
+  continues its episodes step for step as the uninterrupted run does.
 - **Overrides** (``rtw.envs.make(..., **overrides)``, a profile's ``[<task>.env]``): the env
   constructor's keyword arguments (Walker2d: ``forward_reward_weight``, ``ctrl_cost_weight``,
   ``healthy_reward``, ``terminate_when_unhealthy``, ...) and ``max_episode_steps`` (Gymnasium's time
@@ -36,6 +40,8 @@ names the ``info`` key of a term that is not ``reward_<term>``. The env's packag
 
 from __future__ import annotations
 
+import copy
+import functools
 import inspect
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -157,7 +163,7 @@ class GymTask:
             [base + k for k in instances[i::n_envs]] if instances is not None else [base + stream_seed(seed, i)]
             for i in range(n_envs)
         ]
-        return DummyVecEnv([_EnvFactory(self, dict(overrides), p, instances is not None) for p in plans])
+        return _resumable(DummyVecEnv)([_EnvFactory(self, dict(overrides), p, instances is not None) for p in plans])
 
 
 def stream_seed(seed: int, index: int) -> int:
@@ -185,6 +191,9 @@ class TermEpisodes(gym.Wrapper):
     :param seeds: the reset seeds, played in turn (cycling) when ``every_episode``; else only the first
         reset is seeded and the env's random stream goes on from there.
     """
+
+    STATE = ("_next", "_sums", "_env_return", "_steps", "_x0")
+    """The attributes of an episode in progress (saved for resume)."""
 
     def __init__(self, env: gym.Env, task: GymTask, seeds: Sequence[int], every_episode: bool) -> None:
         super().__init__(env)
@@ -232,6 +241,84 @@ class TermEpisodes(gym.Wrapper):
             metrics.update({f"return_{t}": float(v) for t, v in zip(self.spec_terms.terms, self._sums, strict=True)})
             info["is_success"], info["metrics"] = success, metrics
         return obs, reward, terminated, truncated, info
+
+
+def _env_state(env: gym.Env) -> dict[str, Any]:
+    """One env's episode in progress (see the module docstring, "Resume")."""
+    state: dict[str, Any] = {"rng": env.unwrapped.np_random.bit_generator.state}
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        if isinstance(layer, TermEpisodes):
+            state["terms"] = {k: copy.deepcopy(getattr(layer, k)) for k in TermEpisodes.STATE}
+        elif isinstance(layer, gym.wrappers.TimeLimit):
+            state["elapsed_steps"] = layer._elapsed_steps
+        elif isinstance(layer, gym.wrappers.OrderEnforcing):
+            state["has_reset"] = layer._has_reset
+        layer = layer.env
+    sim = _mujoco_parts(env)
+    if sim is not None:
+        mujoco, model, data = sim
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        buf = np.empty(mujoco.mj_stateSize(model, spec))
+        mujoco.mj_getState(model, data, buf, spec)
+        state["mujoco"] = buf
+    return state
+
+
+def _load_env_state(env: gym.Env, state: Mapping[str, Any]) -> None:
+    env.unwrapped.np_random.bit_generator.state = state["rng"]
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        if isinstance(layer, TermEpisodes):
+            for k, v in state["terms"].items():
+                setattr(layer, k, copy.deepcopy(v))
+        elif isinstance(layer, gym.wrappers.TimeLimit):
+            layer._elapsed_steps = state["elapsed_steps"]
+        elif isinstance(layer, gym.wrappers.OrderEnforcing):
+            layer._has_reset = state["has_reset"]
+        elif isinstance(layer, gym.wrappers.PassiveEnvChecker):  # its checks ran before the checkpoint
+            layer.checked_reset = layer.checked_step = layer.checked_data_reuse = True
+            layer._previous_data = None
+        layer = layer.env
+    sim = _mujoco_parts(env)
+    if (sim is None) != ("mujoco" not in state):
+        raise ValueError("the env state and the env disagree on whether it is a MuJoCo env")
+    if sim is not None:
+        mujoco, model, data = sim
+        if len(state["mujoco"]) != mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION):
+            raise ValueError("the MuJoCo state saved is not of this env's model")
+        mujoco.mj_setState(model, data, np.asarray(state["mujoco"], float), mujoco.mjtState.mjSTATE_INTEGRATION)
+
+
+def _mujoco_parts(env: gym.Env) -> tuple[Any, Any, Any] | None:
+    """``(mujoco, model, data)`` of a Gymnasium MuJoCo env, else ``None``."""
+    base = env.unwrapped
+    if not (hasattr(base, "model") and hasattr(base, "data")):
+        return None
+    import mujoco
+
+    return (mujoco, base.model, base.data) if isinstance(base.data, mujoco.MjData) else None
+
+
+@functools.cache
+def _resumable(base: type) -> type:
+    """``base`` (SB3's ``DummyVecEnv``, imported late) with ``state_dict`` / ``load_state_dict`` of its envs."""
+
+    class ResumableVecEnv(base):
+        """A ``DummyVecEnv`` of :class:`TermEpisodes` envs whose episodes in progress can be saved and restored."""
+
+        def state_dict(self) -> dict[str, Any]:
+            """Every env's episode in progress, for exact resume (module docstring, "Resume")."""
+            return {"num_envs": self.num_envs, "envs": [_env_state(e) for e in self.envs]}
+
+        def load_state_dict(self, state: Mapping[str, Any]) -> None:
+            """Restore a :meth:`state_dict` of a vec env made with the same arguments."""
+            if state["num_envs"] != self.num_envs:
+                raise ValueError(f"env state of {state['num_envs']} envs cannot load into {self.num_envs} envs")
+            for env, s in zip(self.envs, state["envs"], strict=True):
+                _load_env_state(env, s)
+
+    return ResumableVecEnv
 
 
 GYM_TASKS: dict[str, GymTask] = {

@@ -88,6 +88,20 @@ COMPARISONS: tuple[Comparison, ...] = (
         Side("walker", "er", "ER"),
         metric="primary_return",
     ),
+    *(
+        Comparison(
+            f"The wrong expert the declared rule chose ({label})",
+            task,
+            Side(study, "rtw", "wrong-RTW"),
+            Side(study, method, name),
+            metric=metric,
+        )
+        for task, label, study, metric in (
+            ("nav", "nav", "misspecified/nav_wrong", "success_rate"),
+            ("walker", "Walker2d", "misspecified/walker_wrong", "primary_return"),
+        )
+        for method, name in (("er", "wrong-ER"), ("half", "w = 0.5 on the wrong terms"))
+    ),
 )
 """The studies beyond the paper, in the order the README lists them."""
 

@@ -206,23 +206,35 @@ def weight_landscape(r: Report) -> None:
 
 
 def misspecified_expert(r: Report) -> None:
-    """ER and RTW with a mis-specified safety term, and RTW's weight on it."""
-    mt = misspecified.misspecified_table(r.data_dir, r.rs.profile)
-    mt_note = (
+    """ER and RTW with a mis-specified term, and RTW's weight on it: the first wrong expert (navigation's
+    safety x10) and each one the declared rule has chosen (``wrong_expert_<task>``)."""
+    nav_note = (
         "ER and RTW trained with a mis-specified safety term (`rtw/profiles/misspecified/nav_misspecified.toml`: "
         "paid per safe second at ten times its coefficient), beside both with the correct terms; final success on "
         "the 100 held-out maps, 95 % bootstrap CIs over seeds. Shown as measured, whatever the outcome.\n\n"
     )
-    if not (Path(r.data_dir) / misspecified.PROFILE).exists():
-        mt_note += f"- **no runs with the mis-specified expert yet** (expected under data/{misspecified.PROFILE}/)\n\n"
-    mt_disp = misspecified.misspecified_display(mt) if len(mt) else pd.DataFrame()
-    mis_folders = misspecified.source_folders(r.data_dir, mt) if len(mt) else []
-    mis_label = folders_label(r.data_dir, mis_folders) if len(mt) else r.label
-    footer = bootstrap_footer(r.data_dir, mis_folders)
-    title = "A mis-specified expert (navigation)"
-    r.written += write_table(r.out, "misspecified_expert", mt, mt_disp, title, mis_label, mt_note, footer)
-    mis_fig = misspecified.plot_wrong_term_weight(r.data_dir, r.rs.profile)
-    r.written += save_figure(mis_fig, r.out, "misspecified_expert", mis_label)
+    studies = [(misspecified.NAV_X10, nav_note, "A mis-specified expert (navigation)")]
+    for study in misspecified.chosen_studies(r.data_dir):
+        measure = misspecified.MEASURE_NOTES.get(study.metric, study.metric)
+        note = (
+            f"The wrong expert the declared rule chose for {study.task} ({study.expert}; "
+            "`figures/wrong_expert_choice.md`): ER, RTW and w = 0.5 with its terms "
+            f"(`rtw/profiles/{study.profile}.toml`, on seeds the candidates did not run), beside ER and RTW "
+            f"with the correct terms (`data/{study.base}/`); {measure}, 95 % bootstrap "
+            "CIs over seeds. Shown as measured, whatever the outcome.\n\n"
+        )
+        studies.append((study, note, f"The chosen wrong expert ({study.task})"))
+    for study, note, title in studies:
+        mt = misspecified.misspecified_table(r.data_dir, r.rs.profile, study)
+        if not (Path(r.data_dir) / study.profile).exists():
+            note += f"- **no runs with the mis-specified expert yet** (expected under data/{study.profile}/)\n\n"
+        mt_disp = misspecified.misspecified_display(mt) if len(mt) else pd.DataFrame()
+        folders = misspecified.source_folders(r.data_dir, mt) if len(mt) else []
+        label = folders_label(r.data_dir, folders) if len(mt) else r.label
+        footer = bootstrap_footer(r.data_dir, folders)
+        r.written += write_table(r.out, study.stem, mt, mt_disp, title, label, note, footer)
+        fig = misspecified.plot_wrong_term_weight(r.data_dir, r.rs.profile, study)
+        r.written += save_figure(fig, r.out, study.stem, label)
 
 
 def fig3_learning_curves(r: Report) -> None:

@@ -1,13 +1,22 @@
-"""A wrong expert on navigation (docs/decisions.md, "Navigation baselines and open questions"): ER and RTW with
-the same mis-specified safety term.
+"""Wrong experts: ER and RTW trained with the same mis-weighted terms, beside both with the correct ones.
 
-Reads ``data/misspecified/nav_misspecified/nav/{er,rtw}/`` (profile ``rtw/profiles/misspecified/nav_misspecified.toml``)
-beside the base profile's ER and RTW with the correct terms: final success with 95 % CIs, RTW minus ER
-on the shared seeds, and RTW's weight on the wrong term over training.
+Two kinds of study, one table and one figure each:
+
+- **The first, on navigation** (:data:`NAV_X10`; docs/decisions.md, "Navigation baselines and open
+  questions"): ``data/misspecified/nav_misspecified/nav/{er,rtw}/`` (``rtw/profiles/misspecified/
+  nav_misspecified.toml``: safety per safe second at 10x) beside the shown profile's ER and RTW.
+- **The wrong expert chosen by the declared rule** (:mod:`rtw.analysis.wrong_expert`; one per task once it has
+  chosen, :func:`chosen_studies`): ``data/<study>/<task>/{er,rtw,half}/`` beside the correct expert's ER and
+  RTW, by the task's primary measure (held-out success, or the forward term's return for a walker).
+
+Each table: the final measure with its 95 % CI over seeds, and on the wrong expert's RTW row RTW minus ER
+on the seeds both have; each figure: RTW's weight on the wrong term over training, and below it the
+teacher's reward (the student's training success, or its primary reward per step).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,35 +27,91 @@ from rtw.analysis import results, wrong_expert
 from rtw.analysis.results import diff_ci, mean_ci
 from rtw.report.format import fmt, pct_ci
 
+
+@dataclass(frozen=True)
+class Study:
+    """A wrong expert's runs (result set ``profile``) beside the correct expert's (``base``) on ``task``.
+
+    :param term: the auxiliary term the wrong expert mis-weights (the figure draws RTW's weight on it).
+    :param expert: what is wrong, for labels (``"safety per second, x10"``).
+    :param metric: the summary key compared (``eval.json``): a success fraction or a return per episode.
+    :param methods: the wrong expert's methods shown (the correct expert's ER and RTW are shown beside).
+    :param signal: the ``progress.csv`` column of the teacher's reward, drawn below the weight.
+    """
+
+    profile: str
+    task: str
+    term: str
+    expert: str
+    base: str
+    metric: str = "success_rate"
+    methods: tuple[str, ...] = ("er", "rtw")
+    signal: str = "success_rate"
+
+    @property
+    def stem(self) -> str:
+        """The file stem of its table and figure in ``figures/``."""
+        return "misspecified_expert" if self.profile == PROFILE else f"wrong_expert_{self.task}"
+
+
 PROFILE = "misspecified/nav_misspecified"
-"""The result set of the wrong expert: ``data/misspecified/nav_misspecified/`` (its profile's group and name)."""
-WRONG_TERM = "safety"
+"""The result set of the first wrong expert: ``data/misspecified/nav_misspecified/`` (its profile's group and name)."""
+NAV_X10 = Study(PROFILE, "nav", "safety", "safety per second, x10", "quick")
+MEASURE_NOTES = {
+    "success_rate": "final success on the held-out instances",
+    "primary_return": "the forward term's return per held-out episode (the primary term)",
+}
+SIGNALS = {
+    "success_rate": "student's training\nsuccess (teacher's reward)",
+    "primary_mean": "student's primary\nreward per step (teacher's)",
+}
 
 
-def misspecified_table(data_dir: str | Path, base: str = "quick") -> pd.DataFrame:
-    """One row per (result set, method) of ER and RTW, wrong expert and correct one: seeds, success mean
-    and 95 % CI (fractions); on the wrong expert's rows, RTW minus ER over the seeds both have."""
+def chosen_studies(data_dir: str | Path) -> list[Study]:
+    """The study of every task whose wrong expert the declared rule has chosen on the results in ``data_dir``."""
+    out = []
+    for s in wrong_expert.STUDIES.values():
+        c = wrong_expert.chosen_candidate(data_dir, s)
+        if c is not None:
+            signal = "success_rate" if s.metric == "success_rate" else "primary_mean"
+            out.append(
+                Study(s.study, s.task, c.term, c.change, s.correct, s.metric, wrong_expert.STUDY_METHODS, signal)
+            )
+    return out
+
+
+def misspecified_table(data_dir: str | Path, base: str = "quick", study: Study = NAV_X10) -> pd.DataFrame:
+    """One row per (result set, method): the wrong expert's ``study.methods`` and the correct one's ER and
+    RTW (``base`` for :data:`NAV_X10`, the study's own otherwise): seeds, the mean of ``study.metric`` and its
+    95 % CI; on the wrong expert's RTW row, RTW minus ER over the seeds both have."""
     root = Path(data_dir)
+    if study.profile == PROFILE:
+        study = replace(study, base=base)
     rows = []
     finals = {}
-    for profile, expert in ((PROFILE, "mis-specified (safety per second, x10)"), (base, "correct (quick)")):
+    for profile, expert, methods in (
+        (study.profile, f"mis-specified ({study.expert})", study.methods),
+        (study.base, f"correct ({study.base})", ("er", "rtw")),
+    ):
         fin = results.final_table(root, profile) if (root / profile).exists() else pd.DataFrame()
-        fin = fin[fin["task"] == "nav"] if len(fin) else fin
+        fin = fin[fin["task"] == study.task] if len(fin) else fin
         finals[profile] = fin
-        for method in ("er", "rtw"):
+        for method in methods:
             g = fin[fin["method"] == method].sort_values("seed") if len(fin) else fin
-            if g.empty:
+            if g.empty or study.metric not in g:
                 continue
-            x = g["success_rate"].to_numpy(float)
+            x = g[study.metric].to_numpy(float)
             lo, hi = mean_ci(x)
             rows.append(
                 {
                     "expert": expert,
                     "profile": profile,
+                    "task": study.task,
                     "method": method,
+                    "metric": study.metric,
                     "n_seeds": len(x),
                     "seeds": " ".join(map(str, g["seed"])),
-                    "success_mean": float(x.mean()),
+                    "mean": float(x.mean()),
                     "ci_low": lo,
                     "ci_high": hi,
                     "rtw_minus_er": np.nan,
@@ -54,15 +119,15 @@ def misspecified_table(data_dir: str | Path, base: str = "quick") -> pd.DataFram
                     "diff_ci_high": np.nan,
                 }
             )
-    fin = finals[PROFILE]
+    fin = finals[study.profile]
     if len(fin) and {"er", "rtw"} <= set(fin["method"]):
-        er = fin[fin["method"] == "er"].set_index("seed")["success_rate"]
-        rtw = fin[fin["method"] == "rtw"].set_index("seed")["success_rate"]
+        er = fin[fin["method"] == "er"].set_index("seed")[study.metric]
+        rtw = fin[fin["method"] == "rtw"].set_index("seed")[study.metric]
         shared = sorted(set(er.index) & set(rtw.index))
         if shared:
             d = diff_ci(rtw.loc[shared].to_numpy(float), er.loc[shared].to_numpy(float))
             for r in rows:
-                if r["profile"] == PROFILE and r["method"] == "rtw":
+                if r["profile"] == study.profile and r["method"] == "rtw":
                     r["rtw_minus_er"], r["diff_ci_low"], r["diff_ci_high"] = d
     return pd.DataFrame(rows)
 
@@ -71,21 +136,40 @@ def source_folders(data_dir: str | Path, table: pd.DataFrame) -> list[Path]:
     """The run folders of :func:`misspecified_table`'s rows (its figure draws the RTW ones among them)."""
     root = Path(data_dir)
     return [
-        root / profile / "nav" / method / f"seed{seed}"
-        for profile, method, seeds in zip(table["profile"], table["method"], table["seeds"], strict=True)
+        root / profile / task / method / f"seed{seed}"
+        for profile, task, method, seeds in zip(
+            table["profile"], table["task"], table["method"], table["seeds"], strict=True
+        )
         for seed in str(seeds).split()
     ]
 
 
 def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
+    """The table as shown: success in percent (differences in points), a return as it is."""
+    success = bool(len(table)) and table["metric"].iloc[0] == "success_rate"
+    scale, measure, diff = (100, "Success %", "points") if success else (1, "Forward return", "return")
+
+    def signed(d: float, lo: float, hi: float) -> str:
+        if not np.isfinite(d):
+            return ""
+        return f"{scale * d:+.1f} [{scale * lo:+.1f}, {scale * hi:+.1f}]"
+
+    means = (
+        pct_ci(table, "mean")
+        if success
+        else [
+            f"{fmt(m, 0)} [{fmt(lo, 0)}, {fmt(hi, 0)}]"
+            for m, lo, hi in zip(table["mean"], table["ci_low"], table["ci_high"], strict=True)
+        ]
+    )
     return pd.DataFrame(
         {
             "Expert": table["expert"],
-            "Method": table["method"].str.upper(),
+            "Method": table["method"].map(lambda m: "w = 0.5" if m == "half" else m.upper()),
             "Seeds": table["n_seeds"],
-            "Success % [95 % CI]": pct_ci(table),
-            "RTW − ER (points) [95 % CI]": [
-                "" if not np.isfinite(d) else f"{100 * d:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}]"
+            f"{measure} [95 % CI]": means,
+            f"RTW − ER ({diff}) [95 % CI]": [
+                signed(d, lo, hi)
                 for d, lo, hi in zip(table["rtw_minus_er"], table["diff_ci_low"], table["diff_ci_high"], strict=True)
             ],
         }
@@ -96,28 +180,30 @@ SMOOTHING = 30
 """The figure's bold lines are centred running means over 1/30 of the iterations (as Fig. 4's)."""
 
 
-def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
-    """RTW's weight on the safety term over training, with the wrong expert and with the correct one;
-    below it, the student's training success (the fraction of its episodes that reach the goal), whose
-    goal reward is the teacher's reward. Bold: the mean over seeds, smoothed by a centred running mean
+def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick", study: Study = NAV_X10) -> Figure:
+    """RTW's weight on the wrong term over training, with the wrong expert and with the correct one;
+    below it, the teacher's reward (``study.signal``: the fraction of the student's episodes that reach the
+    goal, or its primary reward per step). Bold: the mean over seeds, smoothed by a centred running mean
     over 1/:data:`SMOOTHING` of the iterations; faint: each seed, per iteration. The legend sits in the
     lower panel's empty middle, off the curves."""
     root = Path(data_dir)
+    if study.profile == PROFILE:
+        study = replace(study, base=base)
     fig = Figure(figsize=(6.5, 5.4))
-    ax, ax_success = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    ax, ax_signal = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     drawn = False
     for profile, color, label in (
-        (PROFILE, "tab:red", "mis-specified safety (x10 per second)"),
-        (base, "0.3", "correct terms (quick)"),
+        (study.profile, "tab:red", f"mis-specified {study.expert}"),
+        (study.base, "0.3", f"correct terms ({study.base})"),
     ):
         prog = results.progress_table(root, profile) if (root / profile).exists() else pd.DataFrame()
-        col = f"w_{WRONG_TERM}"
-        if prog.empty or col not in prog:
+        col = f"w_{study.term}"
+        if prog.empty or col not in prog or study.signal not in prog:
             continue
-        prog = prog[(prog["task"] == "nav") & (prog["method"] == "rtw")]
+        prog = prog[(prog["task"] == study.task) & (prog["method"] == "rtw")]
         if prog.empty:
             continue
-        for axis, column in ((ax, col), (ax_success, "success_rate")):
+        for axis, column in ((ax, col), (ax_signal, study.signal)):
             for _, g in prog.groupby("seed"):
                 axis.plot(g["timesteps"] / 1e6, g[column], color=color, alpha=0.12, lw=0.5)
             mean = prog.groupby("timesteps")[column].mean()
@@ -132,16 +218,18 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick") -> Figure:
             )
         drawn = True
     if drawn:
-        ax_success.legend(fontsize=7, loc="center right", title="RTW's teacher, with:", title_fontsize=7)
+        ax_signal.legend(fontsize=7, loc="center right", title="RTW's teacher, with:", title_fontsize=7)
     else:
-        ax.text(0.5, 0.5, f"no RTW runs yet under data/{PROFILE}/", ha="center", va="center", transform=ax.transAxes)
-    for axis in (ax, ax_success):
-        axis.set_ylim(-0.02, 1.02)
-    ax.set_ylabel(f"RTW weight on {WRONG_TERM}")
-    ax_success.set_ylabel("student's training\nsuccess (teacher's reward)", fontsize=8)
-    ax_success.set_xlabel("environment steps (M)")
+        text = f"no RTW runs yet under data/{study.profile}/"
+        ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes)
+    ax.set_ylim(-0.02, 1.02)
+    if study.signal == "success_rate":
+        ax_signal.set_ylim(-0.02, 1.02)
+    ax.set_ylabel(f"RTW weight on {study.term}")
+    ax_signal.set_ylabel(SIGNALS.get(study.signal, study.signal), fontsize=8)
+    ax_signal.set_xlabel("environment steps (M)")
     ax.set_title(
-        "A wrong expert: does the teacher turn the wrong term down?\n"
+        f"A wrong expert ({study.task}): does the teacher turn the wrong term down?\n"
         f"bold: mean over seeds, running mean over 1/{SMOOTHING} of training; faint: each seed",
         fontsize=9,
     )
@@ -193,7 +281,7 @@ def wrong_expert_folders(root: Path) -> list[Path]:
     folders = {
         root / profile / study.task / "er" / f"seed{k}"
         for study in wrong_expert.STUDIES.values()
-        for profile in (study.correct, *(c for c, _ in study.candidates))
+        for profile in (study.correct, *(c.profile for c in study.candidates))
         for k in study.seeds
     }
     return sorted(f for f in folders if (f / "eval.json").exists())

@@ -39,6 +39,8 @@ ARTEFACTS = {
     "offroad_paper_seeds": "Every finished run of the task as the paper specifies it, seed by seed (RTW's weights too)",
     "table2_offroad_v1": "Table II, off-road half, of the first off-road task (hills_v1, data/offroad_v1)",
     "misspecified_expert": "Navigation with a mis-specified safety term: ER vs RTW, and RTW's weight on the term",
+    "wrong_expert_nav": "Navigation, the wrong expert the declared rule chose: ER, RTW, w = 0.5 vs correct terms",
+    "wrong_expert_walker": "Walker2d, the wrong expert the declared rule chose: ER, RTW, w = 0.5 vs correct terms",
     "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
     "teacher_signal": "The teacher's signal: one decision's effect on success, its reward's noise, transitions needed",
     "teacher_signal_offroad_paper": "The same power analysis for the off-road task as the paper specifies it",
@@ -106,7 +108,7 @@ def figures_readme(
     )
     names = sorted({p.name for p in written} | {"README.md"})
     files = "\n".join(
-        f"- {desc}: " + ", ".join(f"`{n}`" for n in names if n.split(".")[0] == stem)
+        f"- {desc}: " + (", ".join(f"`{n}`" for n in names if n.split(".")[0] == stem) or "none yet (no runs)")
         for stem, desc in ARTEFACTS.items()
     )
     counts = cl["verdict"].value_counts()

@@ -17,6 +17,7 @@ from rtw.sweep.locks import lock_is_held
 from rtw.sweep.parking import INFLIGHT, parked, unpark
 from rtw.sweep.profiles import Job, Profile, load_profile, profile_names, validate_job
 from rtw.sweep.progress import finite_number
+from rtw.sweep.wrong_expert import check_declared
 
 
 def _running(folder: Path) -> bool:
@@ -133,6 +134,8 @@ def plan_sweep(
     for _, profile, jobs in selected:
         for task in dict.fromkeys(j.task for j in jobs):
             profile.check_env(task)
+        if data is not None:
+            check_declared(data, profile)
     if chosen is not None and len(names) > 1:  # before leaving out the committed: those are listed too
         listed = {j for _, _, jobs in selected for j in jobs}
         if stray := [j for j in chosen if j not in listed]:
