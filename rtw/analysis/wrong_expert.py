@@ -111,7 +111,7 @@ def _status(wrong: pd.Series, correct: pd.Series, seeds: tuple[int, ...]) -> str
     if missing_correct:
         return "correct expert's ER missing seeds: " + " ".join(map(str, missing_correct))
     if not correct.loc[list(seeds)].mean() > 0:
-        return "correct expert's ER scores 0: no ratio"
+        return "correct expert's ER scores 0 or less: no ratio"
     return "ok"
 
 

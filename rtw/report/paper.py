@@ -234,7 +234,7 @@ TABLE2_METRICS: dict[str, list[tuple[str, str, float, str]]] = {
 
 GYM_METRICS = [
     ("primary_return", "Primary return", 1.0, "up"),
-    ("env_return", "Env return (ER's reward)", 1.0, "up"),
+    ("env_return", "Env return (the profile's env reward, w = 1)", 1.0, "up"),
     ("distance_m", "Distance (m)", 1.0, "up"),
     ("success_rate", "Reached the time limit (%)", 100.0, "up"),
 ]
