@@ -71,7 +71,7 @@ COMPARISONS: tuple[Comparison, ...] = (
         "offroad",
         Side("offroad_paper", "rtw", "RTW"),
         Side("offroad_paper", "er", "ER"),
-        "the sweep is in progress: the seeds finished so far",
+        "10 seeds each: seeds 5-9 were added, as the issue's rule asks, when the CIs overlapped at 5",
     ),
     *(
         Comparison("A teacher with a fair chance (off-road as the paper specifies it)", "offroad", OFFROAD_SIGNAL, b)
