@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rtw.analysis import results
+from rtw.analysis import results, wrong_expert
 
 BEYOND_VERDICTS = ("better", "worse", "no difference detected", "too few seeds", "no common seeds yet", "not run yet")
 MIN_SEEDS = 3
@@ -47,6 +47,8 @@ class Comparison:
     metric: str = "success_rate"
 
 
+WRONG_EXPERT_LABELS = {"walker": "Walker2d"}
+"""A wrong-expert study's task as its verdict rows name it (else the task's name)."""
 SIGNAL = Side("ablations/nav_rtw_signal", "rtw", "RTW, centred weights (fixed bootstrap)")
 OFFROAD_SIGNAL = Side("ablations/offroad_rtw_signal", "rtw", "RTW, centred weights")
 QUICK_RTW_NOTE = "the quick RTW runs predate the teacher's bootstrap fix: the difference holds both changes"
@@ -90,16 +92,13 @@ COMPARISONS: tuple[Comparison, ...] = (
     ),
     *(
         Comparison(
-            f"The wrong expert the declared rule chose ({label})",
-            task,
-            Side(study, "rtw", "wrong-RTW"),
-            Side(study, method, name),
-            metric=metric,
+            f"The wrong expert the declared rule chose ({WRONG_EXPERT_LABELS.get(s.task, s.task)})",
+            s.task,
+            Side(s.study, "rtw", "wrong-RTW"),
+            Side(s.study, method, name),
+            metric=s.metric,
         )
-        for task, label, study, metric in (
-            ("nav", "nav", "misspecified/nav_wrong", "success_rate"),
-            ("walker", "Walker2d", "misspecified/walker_wrong", "primary_return"),
-        )
+        for s in wrong_expert.STUDIES.values()
         for method, name in (("er", "wrong-ER"), ("half", "w = 0.5 on the wrong terms"))
     ),
 )

@@ -36,7 +36,6 @@ class Study:
     :param expert: what is wrong, for labels (``"safety per second, x10"``).
     :param metric: the summary key compared (``eval.json``): a success fraction or a return per episode.
     :param methods: the wrong expert's methods shown (the correct expert's ER and RTW are shown beside).
-    :param signal: the ``progress.csv`` column of the teacher's reward, drawn below the weight.
     """
 
     profile: str
@@ -46,7 +45,16 @@ class Study:
     base: str
     metric: str = "success_rate"
     methods: tuple[str, ...] = ("er", "rtw")
-    signal: str = "success_rate"
+
+    @property
+    def signal(self) -> str:
+        """The ``progress.csv`` column of the teacher's reward, drawn below the weight (:data:`SIGNAL_OF`)."""
+        return SIGNAL_OF[self.metric]
+
+    def shown_with(self, base: str) -> Study:
+        """The study as shown beside ``base``: the first navigation study is compared with the result set
+        shown (``quick`` by default); a chosen wrong expert keeps its own correct expert."""
+        return replace(self, base=base) if self.profile == PROFILE else self
 
     @property
     def stem(self) -> str:
@@ -57,6 +65,8 @@ class Study:
 PROFILE = "misspecified/nav_misspecified"
 """The result set of the first wrong expert: ``data/misspecified/nav_misspecified/`` (its profile's group and name)."""
 NAV_X10 = Study(PROFILE, "nav", "safety", "safety per second, x10", "quick")
+SIGNAL_OF = {"success_rate": "success_rate", "primary_return": "primary_mean"}
+"""A study's measure -> the ``progress.csv`` column of the teacher's reward during training."""
 MEASURE_NOTES = {
     "success_rate": "final success on the held-out instances",
     "primary_return": "the forward term's return per held-out episode (the primary term)",
@@ -73,10 +83,7 @@ def chosen_studies(data_dir: str | Path) -> list[Study]:
     for s in wrong_expert.STUDIES.values():
         c = wrong_expert.chosen_candidate(data_dir, s)
         if c is not None:
-            signal = "success_rate" if s.metric == "success_rate" else "primary_mean"
-            out.append(
-                Study(s.study, s.task, c.term, c.change, s.correct, s.metric, wrong_expert.STUDY_METHODS, signal)
-            )
+            out.append(Study(s.study, s.task, c.term, c.change, s.correct, s.metric, wrong_expert.STUDY_METHODS))
     return out
 
 
@@ -85,8 +92,7 @@ def misspecified_table(data_dir: str | Path, base: str = "quick", study: Study =
     RTW (``base`` for :data:`NAV_X10`, the study's own otherwise): seeds, the mean of ``study.metric`` and its
     95 % CI; on the wrong expert's RTW row, RTW minus ER over the seeds both have."""
     root = Path(data_dir)
-    if study.profile == PROFILE:
-        study = replace(study, base=base)
+    study = study.shown_with(base)
     rows = []
     finals = {}
     for profile, expert, methods in (
@@ -187,8 +193,7 @@ def plot_wrong_term_weight(data_dir: str | Path, base: str = "quick", study: Stu
     over 1/:data:`SMOOTHING` of the iterations; faint: each seed, per iteration. The legend sits in the
     lower panel's empty middle, off the curves."""
     root = Path(data_dir)
-    if study.profile == PROFILE:
-        study = replace(study, base=base)
+    study = study.shown_with(base)
     fig = Figure(figsize=(6.5, 5.4))
     ax, ax_signal = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     drawn = False
