@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from rtw.analysis.results import bootstrap_ci, episode_table, final_table, paired_by_instance, progress_table
+from rtw.analysis.results import episode_table, final_table, mean_ci, paired_by_instance, progress_table
 from rtw.runs.files import read_json
 
 HEURISTIC_MAX = 0.30
@@ -51,15 +51,15 @@ def last_two_fifths(run: pd.DataFrame) -> tuple[float, float, int]:
 
 def convergence(progress: pd.DataFrame, method: str = "er") -> dict[str, Any]:
     """Mean periodic held-out success of ``method`` in the last fifth of training and the fifth
-    before it (by timesteps, each run's own total), averaged over seeds, with a bootstrap CI of the
-    difference over seeds."""
+    before it (by timesteps, each run's own total), averaged over seeds, with a t CI of the
+    difference over seeds (:func:`rtw.analysis.results.mean_ci`)."""
     rows = progress[(progress["method"] == method) & progress["eval_success_rate"].notna()]
     per_seed = [last_two_fifths(run) for _, run in rows.groupby("seed")]
     if not per_seed:
         return {"n_seeds": 0}
     last, before, evals = (np.array(v, dtype=float) for v in zip(*per_seed, strict=True))
     diff = last - before
-    lo, hi = bootstrap_ci(diff)
+    lo, hi = mean_ci(diff)
     return {
         "n_seeds": len(per_seed),
         "last_fifth": float(np.nanmean(last)),

@@ -4,11 +4,12 @@ Layout read here (both ``runs/`` and the committed ``data/``)::
 
     <root>/[<group>/]<profile>/<task>/<method>/seed<k>/{config.json, progress.csv, eval.json, provenance.json}
 
-Statistics: mean ± std over seeds (the paper's format); the interquartile mean (IQM, the mean of
-the middle 50 % of seeds) with a percentile-bootstrap 95 % confidence interval from
+Statistics: mean ± std over seeds (the paper's format) and a Student-t 95 % CI of the mean over seeds
+(Welch for a difference of two methods' means: :func:`mean_ci`, :func:`diff_ci`); the interquartile mean
+(IQM, the mean of the middle 50 % of seeds) with a percentile-bootstrap 95 % confidence interval from
 ``scipy.stats.bootstrap`` (``rliable`` would be the field's choice, but its ``arch`` dependency does
-not import with pandas 3; see ``docs/decisions.md``); steps-to-threshold per run with a bootstrap CI
-of the mean over the seeds that reached it.
+not import with pandas 3; see ``docs/decisions.md``); steps-to-threshold per run with a t CI of the mean
+over the seeds that reached it; paired-by-instance differences with bootstrap CIs over the instances.
 """
 
 from __future__ import annotations
@@ -130,9 +131,20 @@ def bootstrap_ci(
 CI_RESAMPLES = 2000
 
 
-def mean_ci(x: Sequence[float]) -> tuple[float, float]:
-    """95 % percentile-bootstrap CI of the mean of the finite values of ``x`` (NaN if < 2 values)."""
-    return bootstrap_ci(x, np.mean, n_resamples=CI_RESAMPLES)
+def mean_ci(x: Sequence[float], confidence: float = 0.95) -> tuple[float, float]:
+    """Student-t CI of the mean of the finite values of ``x`` (NaN if < 2 values).
+
+    Not a percentile bootstrap: over 3-10 seeds that covers 81-91 % for a nominal 95 % (it divides the spread
+    by ``n`` rather than ``n - 1`` and uses normal quantiles); ``docs/decisions.md``, "Confidence intervals
+    over seeds".
+    """
+    vals = np.asarray(x, dtype=float)
+    vals = vals[np.isfinite(vals)]
+    if vals.size < 2:
+        return float("nan"), float("nan")
+    m, se = float(vals.mean()), float(vals.std(ddof=1) / math.sqrt(vals.size))
+    h = float(sps.t.ppf(0.5 + confidence / 2, vals.size - 1)) * se
+    return m - h, m + h
 
 
 def wilson_ci(successes: float, n: float, z: float = 1.959964) -> tuple[float, float]:
@@ -165,17 +177,24 @@ def ratio_ci(
     return point, float(low), float(high)
 
 
-def diff_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES) -> tuple[float, float, float]:
-    """``mean(a) - mean(b)`` and its 95 % bootstrap CI (independent resampling)."""
+def diff_ci(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
+    """``mean(a) - mean(b)`` of the finite values and its Welch-t CI (the two sides independent; a side with
+    one value counts as exact, so the CI is then the other side's one-sample t interval; NaN if neither side
+    has two). See :func:`mean_ci` for why not a percentile bootstrap."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size == 0 or b.size == 0:
+        return float("nan"), float("nan"), float("nan")
     point = float(a.mean() - b.mean())
-    if a.size < 2 and b.size < 2:
+    parts = [(v.var(ddof=1) / v.size, v.size - 1) for v in (a, b) if v.size > 1]
+    if not parts:
         return point, float("nan"), float("nan")
-    rng = np.random.default_rng(0)
-    d = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(1) - b[
-        rng.integers(0, b.size, (n_resamples, b.size))
-    ].mean(1)
-    lo, hi = np.percentile(d, [2.5, 97.5])
-    return point, float(lo), float(hi)
+    var = sum(q for q, _ in parts)
+    if var == 0:
+        return point, point, point
+    df = var**2 / sum(q**2 / dof for q, dof in parts)  # Welch-Satterthwaite
+    h = float(sps.t.ppf(0.5 + confidence / 2, df)) * math.sqrt(var)
+    return point, point - h, point + h
 
 
 def paired_by_instance(
@@ -189,7 +208,8 @@ def paired_by_instance(
     runs); without, each method's own seeds (a learner against a baseline evaluated once). Only instances
     that every seed used has are paired. Two 95 % bootstrap CIs: ``ci95`` over the instances (the seeds
     fixed: with few seeds it understates how uncertain a method's mean is) and ``ci95_seeds_instances``
-    resampling each side's seeds, then the instances. Returns ``seeds_a``, ``seeds_b``, ``instances``,
+    resampling each side's seeds, then the instances (NaN when neither side has two seeds: nothing to
+    resample). Returns ``seeds_a``, ``seeds_b``, ``instances``,
     ``difference`` and both CIs (NaN where nothing pairs).
     """
     tables = {}
@@ -220,7 +240,7 @@ def paired_by_instance(
         **out,
         "difference": float(diff.mean()),
         "ci95": [lo, hi],
-        "ci95_seeds_instances": _two_level_ci(va, vb) if len(instances) > 1 else nan2,
+        "ci95_seeds_instances": _two_level_ci(va, vb) if len(instances) > 1 and max(len(va), len(vb)) > 1 else nan2,
     }
 
 
@@ -298,7 +318,7 @@ def threshold_summary(hits: pd.DataFrame) -> pd.DataFrame:
     for (task, method), g in hits.groupby(["task", "method"], sort=True):
         s = g["steps"].to_numpy(dtype=float)
         ok = s[np.isfinite(s)]
-        low, high = bootstrap_ci(ok)
+        low, high = mean_ci(ok)
         rows.append(
             {
                 "task": task,

@@ -2,7 +2,7 @@
 one method of one result set with another on the same task, on the seeds both sides have, by the task's
 primary measure (held-out success for the paper's tasks; the forward term's return per episode,
 ``primary_return``, for a Gymnasium walker, whose "success" only means it did not fall): the difference of
-the means over those seeds with its 95 % bootstrap CI (independent resampling, as Table II's RTW - ER).
+the means over those seeds with its 95 % Welch-t CI (the two sides independent, as Table II's RTW - ER).
 
 A study that has not been run (no runs of either side in ``data/``) is listed as such, not left out, so
 the README says what is still open. Success rates are fractions in [0, 1] (differences shown in points);
@@ -21,8 +21,8 @@ from rtw.analysis import results, wrong_expert
 
 BEYOND_VERDICTS = ("better", "worse", "no difference detected", "too few seeds", "no common seeds yet", "not run yet")
 MIN_SEEDS = 3
-"""Seeds each side needs for a verdict: with fewer the bootstrap CI of a mean over seeds is too narrow to
-mean anything (one seed has none)."""
+"""Seeds each side needs for a verdict: with fewer a CI of a mean over seeds rests on one or two degrees of
+freedom (one seed has none)."""
 
 
 @dataclass(frozen=True)
@@ -226,7 +226,7 @@ MEASURES = {"success_rate": "held-out success", "primary_return": "forward retur
 NOTE = (
     "Studies this project added (issues 22, 25, 26; `docs/decisions.md`), each A minus B on the seeds both "
     "sides have, by the task's primary measure (held-out success; on Walker2d the forward term's return per "
-    "episode), 95 % bootstrap CI over those seeds (independent resampling). Verdict: *better* / *worse* when "
+    "episode), 95 % Welch-t CI over those seeds (the two sides independent). Verdict: *better* / *worse* when "
     f"the CI excludes 0, else *no difference detected*, given {MIN_SEEDS} common seeds at least (else *too few "
     "seeds*); *not run yet* while a side has no finished run (`rtw.report.beyond`).\n\n"
 )

@@ -145,7 +145,7 @@ def ablations(r: Report) -> None:
     ab_disp = tables.ablation_display(ab) if len(ab) else pd.DataFrame()
     ab_note = (
         "Teacher ablations (`rtw/profiles/ablations/`, each the base profile with one teacher setting changed), "
-        "final success on the held-out instances; the difference to RTW of the same seeds, independent bootstrap CI."
+        "final success on the held-out instances; the difference to RTW of the same seeds, Welch-t CI."
         "\n\n"
         if len(ab)
         else "- **no ablation results yet** (expected under data/ablations/<profile>/)\n\n"
@@ -190,7 +190,7 @@ def weight_landscape(r: Report) -> None:
     land_note = (
         "ER with every fixed weighting of the 2^3 factorial over (collision, progress, safety), and the centre "
         "0.5; (1, 1, 1) is ER, (0, 0, 0) primary only, both from the base profile, the other corners from "
-        "`rtw/profiles/landscape/`. Final success on the 100 held-out maps, 95 % bootstrap CI over seeds.\n\n"
+        "`rtw/profiles/landscape/`. Final success on the 100 held-out maps, 95 % t CI over seeds.\n\n"
         + landscape.landscape_note(lt, eff, rtw_w)
     )
     final = r.rs.final
@@ -211,7 +211,7 @@ def misspecified_expert(r: Report) -> None:
     nav_note = (
         "ER and RTW trained with a mis-specified safety term (`rtw/profiles/misspecified/nav_misspecified.toml`: "
         "paid per safe second at ten times its coefficient), beside both with the correct terms; final success on "
-        "the 100 held-out maps, 95 % bootstrap CIs over seeds. Shown as measured, whatever the outcome.\n\n"
+        "the 100 held-out maps, 95 % t CIs over seeds. Shown as measured, whatever the outcome.\n\n"
     )
     studies = [(misspecified.NAV_X10, nav_note, "A mis-specified expert (navigation)")]
     for study in misspecified.chosen_studies(r.data_dir):
@@ -220,7 +220,7 @@ def misspecified_expert(r: Report) -> None:
             f"The wrong expert the declared rule chose for {study.task} ({study.expert}; "
             "`figures/wrong_expert_choice.md`): ER, RTW and w = 0.5 with its terms "
             f"(`rtw/profiles/{study.profile}.toml`, on seeds the candidates did not run), beside ER and RTW "
-            f"with the correct terms (`data/{study.base}/`); {measure}, 95 % bootstrap "
+            f"with the correct terms (`data/{study.base}/`); {measure}, 95 % t "
             "CIs over seeds. Shown as measured, whatever the outcome.\n\n"
         )
         studies.append((study, note, f"The chosen wrong expert ({study.task})"))

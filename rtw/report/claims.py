@@ -106,7 +106,10 @@ def _table2_claims(rs: ResultSet, t2: pd.DataFrame) -> list[dict[str, str]]:
         ("offroad", "RTW +122.62 % success over ER (relative)", True),
     ):
         claim = f"Abstract: RTW improves {task} success over ER"
-        rule = "RTW - ER success (or RTW/ER - 1) with a 95 % bootstrap CI over seeds; confirmed if the CI is > 0"
+        rule = (
+            "RTW - ER success with a 95 % Welch-t CI over seeds (RTW/ER - 1: percentile bootstrap); confirmed if the "
+            "CI is > 0"
+        )
         a = rs.final[(rs.final["task"] == task) & (rs.final["method"] == "rtw")]["success_rate"].to_numpy(float)
         b = rs.final[(rs.final["task"] == task) & (rs.final["method"] == "er")]["success_rate"].to_numpy(float)
         if a.size == 0 or b.size == 0:

@@ -6,7 +6,7 @@ The 2-level factorial over (collision, progress, safety) in {0, 1}: the corners 
 the other six corners the ``nav_landscape_*`` profiles (``rtw/profiles/landscape/``: ER with
 ``fixed_weights``). Effects use the +-1 coding of a 2^3 design on seeds present at all eight corners:
 for each seed, the mean success where a contrast is +1 minus where it is -1; the effect is the mean of
-these over seeds, with a bootstrap CI over seeds. RTW's final weights (its last iteration) are placed
+these over seeds, with a t CI over seeds. RTW's final weights (its last iteration) are placed
 beside them.
 """
 

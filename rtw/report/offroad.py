@@ -11,9 +11,9 @@ import pandas as pd
 
 from rtw.analysis.calibration import RUN_MINUTES_MAX, last_two_fifths, offroad_calibration
 from rtw.analysis.results import (
-    bootstrap_ci,
     episode_table,
     final_table,
+    mean_ci,
     paired_by_instance,
     progress_table,
     run_folders,
@@ -365,17 +365,19 @@ def seeds_display(t: pd.DataFrame) -> pd.DataFrame:
 
 def seed_count_rule(t: pd.DataFrame) -> str:
     """The off-road issue's rule on ER's and RTW's seeds (:data:`FIRST_SEEDS`, then :data:`MORE_SEEDS` if
-    their 95 % bootstrap CIs of the success over seeds overlap), applied to :func:`seeds_table` ``t``."""
+    their 95 % t CIs of the mean success over seeds, :func:`~rtw.analysis.results.mean_ci`, overlap; at 5
+    seeds the rule ran with the percentile bootstrap then in use, and both methods overlapped), applied to
+    :func:`seeds_table` ``t``."""
     cis, counts = {}, {}
     for m in ("er", "rtw"):
         success = t.loc[t["method"] == m, "success"].to_numpy(float) if len(t) else []
-        counts[m], cis[m] = len(success), bootstrap_ci(success)
+        counts[m], cis[m] = len(success), mean_ci(success)
     if min(counts.values()) < 2:
         return "The seed-count rule needs ≥ 2 seeds of ER and of RTW."
     (lo_e, hi_e), (lo_r, hi_r) = cis["er"], cis["rtw"]
     overlap = lo_e <= hi_r and lo_r <= hi_e
     text = (
-        f"ER's success over its {counts['er']} seeds, 95 % bootstrap CI [{100 * lo_e:.0f}, {100 * hi_e:.0f}] %; "
+        f"ER's success over its {counts['er']} seeds, 95 % t CI [{100 * lo_e:.0f}, {100 * hi_e:.0f}] %; "
         f"RTW's over {counts['rtw']}, [{100 * lo_r:.0f}, {100 * hi_r:.0f}] %: they "
         + ("overlap" if overlap else "do not overlap")
     )

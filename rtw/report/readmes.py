@@ -137,7 +137,7 @@ Do not edit: rerun `make figures`.
 ## Claims of the paper, checked against this data
 
 {tally}. The verdict of each row is computed by `rtw.report.claims` from the data; the rule used is listed
-below the table. Our numbers are mean [95 % bootstrap CI] over seeds unless stated.
+below the table. Our numbers are mean [95 % t CI] over seeds unless stated.
 
 {claims_md}{foot}
 Rules:

@@ -268,7 +268,7 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
 
     Columns: ``variant``, ``profile``, ``change`` (the setting it changes), ``task``, ``method``,
     ``n_seeds``, ``seeds``, ``success_mean``, ``ci_low``, ``ci_high`` (fractions) and
-    ``diff_vs_rtw`` with its 95 % bootstrap CI (this variant minus the base RTW on the same seeds).
+    ``diff_vs_rtw`` with its 95 % Welch-t CI (this variant minus the base RTW on the seeds both have).
     """
     from rtw.sweep import profiles  # not at the top: the report reads profiles only for these tables
 
@@ -327,8 +327,9 @@ def ablation_table(data_dir: str | Path, base: str) -> pd.DataFrame:
             seeds_of_task.setdefault(task, set()).update(seeds)
             mine, theirs = vars(cfg.teacher), vars(ref_cfg.teacher)
             change = ", ".join(f"{k} = {v}" for k, v in mine.items() if v != theirs[k])
-            b = base_runs(task, method, seeds)["success_rate"].to_numpy(float)
-            diff = diff_ci(g["success_rate"].to_numpy(float), b) if len(b) else None
+            twins = base_runs(task, method, seeds)
+            same = g[g["seed"].isin(twins["seed"])]["success_rate"].to_numpy(float)  # the seeds both sides have
+            diff = diff_ci(same, twins["success_rate"].to_numpy(float)) if len(twins) else None
             rows.append(row(path.stem, prof.result_set, change, task, method, g, diff))
     if not rows:
         return pd.DataFrame()

@@ -1,0 +1,58 @@
+"""The confidence intervals over seeds: the t intervals the verdicts use, checked against scipy and for coverage
+at the seed counts the sweeps run (3-10), where a percentile bootstrap of the mean covers well under 95 %."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from rtw.analysis.results import bootstrap_ci, diff_ci, mean_ci, paired_by_instance
+
+
+def test_mean_ci_is_students_t_interval() -> None:
+    x = [0.13, 0.19, 0.26, 0.08, 0.22]
+    lo, hi = mean_ci(x)
+    ref = stats.t.interval(0.95, len(x) - 1, loc=np.mean(x), scale=stats.sem(x))
+    assert (lo, hi) == pytest.approx(ref, abs=1e-12)
+    assert mean_ci([0.3, float("nan"), 0.5]) == pytest.approx(mean_ci([0.3, 0.5]))  # non-finite values dropped
+    assert np.isnan(mean_ci([0.3])).all() and mean_ci([0.2, 0.2, 0.2]) == pytest.approx((0.2, 0.2))
+
+
+def test_diff_ci_is_welchs_interval() -> None:
+    a, b = np.array([0.10, 0.16, 0.07, 0.12, 0.09]), np.array([0.13, 0.19, 0.26, 0.08, 0.22, 0.10])
+    point, lo, hi = diff_ci(a, b)
+    ref = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert point == pytest.approx(a.mean() - b.mean())
+    assert (lo, hi) == pytest.approx((ref.low, ref.high), abs=1e-12)
+    # a side with one value is taken as exact: the other side's one-sample interval, shifted
+    one = diff_ci(a, np.array([0.05]))
+    assert one[1:] == pytest.approx(tuple(v - 0.05 for v in mean_ci(a)), abs=1e-12)
+    assert np.isnan(diff_ci(np.array([0.1]), np.array([0.2]))[1:]).all()
+    assert np.isnan(diff_ci(np.array([]), b)).all()
+    assert diff_ci(np.array([0.1, np.nan, 0.3]), b) == pytest.approx(diff_ci(np.array([0.1, 0.3]), b))
+
+
+@pytest.mark.parametrize("n", [3, 5, 10])
+def test_t_intervals_cover_95_percent_where_the_percentile_bootstrap_does_not(n: int) -> None:
+    rng = np.random.default_rng(n)
+    trials = 1000
+    a, b = rng.normal(0.2, 0.07, (trials, n)), rng.normal(0.2, 0.04, (trials, n))
+    welch = np.mean([lo <= 0 <= hi for _, lo, hi in (diff_ci(x, y) for x, y in zip(a, b, strict=True))])
+    student = np.mean([lo <= 0.2 <= hi for lo, hi in map(mean_ci, a)])
+    assert 0.93 <= welch <= 0.97 and 0.93 <= student <= 0.97
+    boot = np.mean([lo <= 0.2 <= hi for lo, hi in (bootstrap_ci(x, n_resamples=500) for x in a[:300])])
+    assert boot < 0.93  # why mean_ci is not this: 81 / 88 / 91 % at 3 / 5 / 10 seeds in docs/decisions.md
+
+
+def test_the_seed_and_terrain_ci_needs_two_seeds_on_one_side() -> None:
+    """One seed against one seed: resampling seeds adds nothing, so no seeds-and-terrains CI is claimed."""
+    rows = [
+        {"method": m, "seed": 0, "instance": t, "success": float((t % 3 == 0) if m == "a" else (t % 2 == 0))}
+        for m in ("a", "b")
+        for t in range(30)
+    ]
+    p = paired_by_instance(pd.DataFrame(rows), "a", "b")
+    assert np.isfinite(p["ci95"]).all() and np.isnan(p["ci95_seeds_instances"]).all()
+    rows += [{**r, "seed": 1} for r in rows if r["method"] == "a"]
+    p = paired_by_instance(pd.DataFrame(rows), "a", "b", common_seeds=False)
+    assert np.isfinite(p["ci95_seeds_instances"]).all()
