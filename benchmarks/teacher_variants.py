@@ -34,7 +34,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from rtw.analysis.results import bootstrap_ci  # noqa: E402
+from rtw.analysis.results import mean_ci  # noqa: E402
 from rtw.envs.tiny import REFERENCE_RUN  # noqa: E402
 from rtw.method.teacher import teacher_drift  # noqa: E402
 from rtw.runs.config import RunConfig  # noqa: E402
@@ -78,7 +78,7 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as tmp:
             runs = [tiny_run(variant, s, args.steps, Path(tmp) / f"s{s}") for s in range(args.seeds)]
         gaps, success = (np.array(v) for v in zip(*runs, strict=True))
-        lo, hi = bootstrap_ci(gaps) if len(gaps) > 1 else (float("nan"), float("nan"))
+        lo, hi = mean_ci(gaps)
         drift = [teacher_drift(n_aux=3, seed=s, decisions=400, **variant) for s in range(args.drift_seeds)]
         out[name] = {
             "gap_mean": float(gaps.mean()),

@@ -56,3 +56,28 @@ def test_the_seed_and_terrain_ci_needs_two_seeds_on_one_side() -> None:
     rows += [{**r, "seed": 1} for r in rows if r["method"] == "a"]
     p = paired_by_instance(pd.DataFrame(rows), "a", "b", common_seeds=False)
     assert np.isfinite(p["ci95_seeds_instances"]).all()
+
+
+def test_a_speed_claim_counts_the_seeds_that_never_reached_the_threshold() -> None:
+    """ER's seeds that never reach the threshold count at their budget (a lower bound); an RTW seed that never
+    reaches it leaves no speed-up to show, however fast the others were."""
+    from rtw.report.claims import _speed_claims
+
+    def hits(rtw: list[float], er: list[float]) -> pd.DataFrame:
+        rows = [
+            {"task": "offroad", "method": m, "seed": k, "threshold": 0.2, "steps": s, "max_steps": 600_000.0}
+            for m, steps in (("rtw", rtw), ("er", er))
+            for k, s in enumerate(steps)
+        ]
+        return pd.DataFrame(rows)
+
+    def offroad(claims: list[dict[str, str]]) -> dict[str, str]:
+        return next(c for c in claims if c["claim"].startswith("Fig. 3 offroad"))
+
+    nan = float("nan")
+    one_fast_seed = offroad(_speed_claims(hits([50_000.0, nan, nan, nan, nan], [300_000.0] * 5)))
+    assert one_fast_seed["verdict"] == "not confirmed" and "1/5" in one_fast_seed["ours"]
+    never = offroad(_speed_claims(hits([100_000.0, 110_000.0, 90_000.0], [nan, nan, nan])))
+    assert never["verdict"] == "confirmed" and never["ours"].startswith("6.00x")  # 600 k / 100 k
+    dropped = offroad(_speed_claims(hits([200_000.0, 210_000.0, 190_000.0], [100_000.0, 100_000.0, nan])))
+    assert dropped["ours"].startswith("1.33x")  # (100 k + 100 k + 600 k) / 3 / 200 k, not 0.50x

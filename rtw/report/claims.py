@@ -138,8 +138,9 @@ def _speed_claims(hits: pd.DataFrame) -> list[dict[str, str]]:
             claim = f"Fig. 3 {task}: RTW reaches the threshold ({100 * thr:.0f} %) {paper_value:g}x faster than ER"
             paper_txt = f"{paper_value:g}x fewer steps than ER"
         rule = (
-            "steps to threshold over the seeds that reached it, ER/RTW ratio with a 95 % bootstrap CI; confirmed if "
-            "RTW is faster with the CI excluding 'no difference' (the paper's magnitude is shown beside, not tested)"
+            "steps to threshold per seed, ER's seeds that never reached it counted at their budget (a lower bound, "
+            "so the ratio is one too), ER/RTW ratio of the means with a 95 % bootstrap CI; confirmed if every RTW "
+            "seed reached it and the CI is above 1 (the paper's magnitude is shown beside, not tested)"
         )
         h = hits[hits["task"] == task] if len(hits) else hits
         r = h[h["method"] == "rtw"] if len(h) else h
@@ -148,18 +149,17 @@ def _speed_claims(hits: pd.DataFrame) -> list[dict[str, str]]:
             out.append(_claim(claim, paper_txt, f"no {task} learning curves for RTW and ER yet", VERDICTS[2], rule))
             continue
         rs_, es_ = r["steps"].to_numpy(float), e["steps"].to_numpy(float)
-        rok, eok = rs_[np.isfinite(rs_)], es_[np.isfinite(es_)]
-        reach = f"RTW {rok.size}/{rs_.size}, ER {eok.size}/{es_.size} seeds reached"
-        if rok.size == 0:
-            out.append(_claim(claim, paper_txt, f"RTW never reached the threshold ({reach})", VERDICTS[1], rule))
+        n_r, n_e = int(np.isfinite(rs_).sum()), int(np.isfinite(es_).sum())
+        reach = f"RTW {n_r}/{rs_.size}, ER {n_e}/{es_.size} seeds reached"
+        if n_r < rs_.size:  # an unfinished RTW seed's steps are unknown: no lower bound on the speed-up
+            out.append(
+                _claim(claim, paper_txt, f"RTW did not reach the threshold on every seed ({reach})", VERDICTS[1], rule)
+            )
             continue
-        if eok.size == 0:
-            bound = e["max_steps"].max() / rok.mean()
-            txt = f"ER never reached it within {e['max_steps'].max():.0f} steps: ratio >= {bound:.2f} ({reach})"
-            v = VERDICTS[0] if rok.size * 2 >= rs_.size else VERDICTS[1]
-            out.append(_claim(claim, paper_txt, txt, v, rule))
-            continue
-        ratio, lo, hi = ratio_ci(eok, rok)  # ER steps / RTW steps: > 1 means RTW is faster
+        censored = np.where(np.isfinite(es_), es_, e["max_steps"].to_numpy(float))
+        ratio, lo, hi = ratio_ci(censored, rs_)  # ER steps / RTW steps: > 1 means RTW is faster
+        if n_e < es_.size:
+            reach += "; ER's others counted at their budget"
         if kind == "fraction":
             ours = f"{100 * (1 - 1 / ratio):.0f} % fewer steps [{_pct_faster(lo)}, {_pct_faster(hi)}] ({reach})"
         else:
