@@ -257,17 +257,18 @@ def _two_level_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES,
     return [float(lo), float(hi)]
 
 
-def bootstrap_band(values: np.ndarray, n_resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Pointwise 95 % percentile-bootstrap band of the mean over seeds (rows); NaN with < 2 seeds."""
-    n = values.shape[0]
-    if n < 2:
-        nan = np.full(values.shape[1], np.nan)
-        return nan, nan
-    idx = np.random.default_rng(seed).integers(0, n, (n_resamples, n))
+def mean_band(values: np.ndarray, confidence: float = 0.95, min_n: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Pointwise Student-t CI of the mean over seeds (rows) at each column, on the finite values of each
+    column (:func:`mean_ci` column by column); NaN where a column has fewer than ``min_n`` (≥ 2) finite values."""
+    vals = np.asarray(values, dtype=float)
+    finite = np.isfinite(vals)
+    n = finite.sum(axis=0)
     with np.errstate(all="ignore"), ignore_nan_warnings():
-        means = np.nanmean(values[idx], axis=1)  # (n_resamples, n_points)
-        lo, hi = np.nanpercentile(means, [2.5, 97.5], axis=0)
-    return lo, hi
+        mean = np.nanmean(vals, axis=0)
+        se = np.nanstd(vals, axis=0, ddof=1) / np.sqrt(n)
+        h = sps.t.ppf(0.5 + confidence / 2, np.maximum(n - 1, 1)) * se
+    h = np.where(n >= max(2, min_n), h, np.nan)
+    return mean - h, mean + h
 
 
 @contextlib.contextmanager

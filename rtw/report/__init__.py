@@ -12,8 +12,8 @@ training:
   next to :data:`PAPER_TABLE3`, the paper's physical results;
 - ``steps_to_threshold``: the training steps each method needs to reach :data:`THRESHOLDS`;
 - Fig. 3 (``fig3_learning_curves``): held-out success rate vs environment steps, mean over seeds with a
-  95 % bootstrap band, one legend below the panels (steps to the threshold: ``steps_to_threshold``);
-- Fig. 4 (``fig4_weight_evolution``): RTW's auxiliary weights vs environment steps, 95 % bootstrap band, w = 1;
+  95 % Student-t band, one legend below the panels (steps to the threshold: ``steps_to_threshold``);
+- Fig. 4 (``fig4_weight_evolution``): RTW's auxiliary weights vs environment steps, 95 % Student-t band, w = 1;
 - ``claims.csv`` and ``README.md``: each claim of the paper, our number with its CI, and a verdict
   computed from the data.
 

@@ -12,7 +12,7 @@ from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas), safe t
 from matplotlib.legend import Legend
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-from rtw.analysis.results import bootstrap_band, ignore_nan_warnings
+from rtw.analysis.results import ignore_nan_warnings, mean_band
 from rtw.report.paper import METHOD_COLORS, METHOD_LABELS, PAPER_TASKS, TASK_LABELS, THRESHOLDS
 from rtw.report.resultset import ResultSet
 
@@ -140,9 +140,14 @@ def task_panels(rs: ResultSet) -> list[Panel]:
     return [(rs, task, TASK_LABELS.get(task, task)) for task in _plot_tasks(rs)]
 
 
+BAND_MIN_SEEDS = 3
+"""Fewest seeds at a step for Figs. 3 and 4 to draw a band there: with 2, t's 12.7 standard errors span most of
+the axis and hide the other methods' curves (the line is drawn all the same)."""
+
+
 def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None, panels: list[Panel] | None = None) -> Figure:
-    """Fig. 3: held-out success rate vs environment steps per task; mean over seeds with a 95 % bootstrap band
-    (:func:`rtw.analysis.results.bootstrap_band`), MPPI and the heuristic as horizontal levels, the success threshold
+    """Fig. 3: held-out success rate vs environment steps per task; mean over seeds with a pointwise 95 % Student-t
+    band (:func:`rtw.analysis.results.mean_band`), MPPI and the heuristic as horizontal levels, the success threshold
     dotted; one legend below the panels.
 
     The steps to the threshold are not drawn (on off-road every method reaches 20 % within the first few
@@ -185,7 +190,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None, panels
                 continue
             with ignore_nan_warnings():
                 mean = np.nanmean(vals, axis=0)
-            lo, hi = bootstrap_band(vals)
+            lo, hi = mean_band(vals, min_n=BAND_MIN_SEEDS)
             seeds.append(vals.shape[0])
             max_steps = max(max_steps, float(grid.max()))
             ls, lw = CURVE_STYLES.get(method, ("-", 1.4))
@@ -206,7 +211,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None, panels
             _zoom_inset(ax, curves, max_steps, thr)
     legend = _shared_legend(fig, list(axes[0]))
     fig.suptitle(
-        "Fig. 3: learning curves, mean over seeds with 95 % bootstrap CI\n"
+        f"Fig. 3: learning curves, mean over seeds with 95 % t CI (where ≥ {BAND_MIN_SEEDS} seeds)\n"
         f"success threshold {', '.join(thresholds)} (steps to it: steps_to_threshold.md)",
         fontsize=10,
     )
@@ -251,7 +256,7 @@ WEIGHT_SMOOTHING = 30
 
 def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> Figure:
     """Fig. 4: RTW's auxiliary weights vs environment steps per task (panels in Fig. 3's order, or
-    ``panels``), mean over seeds with a 95 % bootstrap CI (:func:`rtw.analysis.results.bootstrap_band`, as
+    ``panels``), mean over seeds with a pointwise 95 % t CI (:func:`rtw.analysis.results.mean_band`, as
     Fig. 3), both smoothed with a centred running mean; a dashed line at the expert's weight w = 1."""
     panels = task_panels(rs) if panels is None else panels
     fig = Figure(figsize=(4.8 * len(panels), 4.6))
@@ -276,7 +281,7 @@ def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> F
             max_steps = max(max_steps, float(grid.max()))
             with ignore_nan_warnings():
                 mean = np.nanmean(vals, axis=0)
-            lo, hi = bootstrap_band(vals)
+            lo, hi = mean_band(vals, min_n=BAND_MIN_SEEDS)
             # the sampled weights jitter with the teacher's exploration: show a centred running mean
             window = max(1, len(grid) // WEIGHT_SMOOTHING)
 
@@ -301,8 +306,8 @@ def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> F
             frameon=False,
         )
     fig.suptitle(
-        "Fig. 4: auxiliary reward weights chosen by the RTW teacher, mean over seeds with 95 % bootstrap CI\n"
-        f"(running mean over 1/{WEIGHT_SMOOTHING} of training)",
+        "Fig. 4: auxiliary reward weights chosen by the RTW teacher, mean over seeds with 95 % t CI\n"
+        f"(where ≥ {BAND_MIN_SEEDS} seeds; running mean over 1/{WEIGHT_SMOOTHING} of training)",
         fontsize=10,
     )
     fig.tight_layout(rect=(0, 0.04, 1, 0.93))
