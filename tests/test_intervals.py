@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from rtw.analysis.results import bootstrap_ci, diff_ci, mean_band, mean_ci, paired_by_instance
+from rtw.analysis.results import bootstrap_ci, diff_ci, mean_band, mean_ci, paired_by_instance, ratio_ci
 
 
 def test_mean_ci_is_students_t_interval() -> None:
@@ -93,3 +93,34 @@ def test_a_speed_claim_counts_the_seeds_that_never_reached_the_threshold() -> No
     assert never["verdict"] == "confirmed" and never["ours"].startswith("6.00x")  # 600 k / 100 k
     dropped = offroad(_speed_claims(hits([200_000.0, 210_000.0, 190_000.0], [100_000.0, 100_000.0, nan])))
     assert dropped["ours"].startswith("1.33x")  # (100 k + 100 k + 600 k) / 3 / 200 k, not 0.50x
+    slow, fast = [250_000.0, 150_000.0, 350_000.0], [180_000.0, 220_000.0, 200_000.0]
+    by_chance = offroad(_speed_claims(hits(fast, slow)))  # 1.25x, but the CI holds 1
+    assert by_chance["ours"].startswith("1.25x [0.") and by_chance["verdict"] == "not confirmed"
+    spread = offroad(_speed_claims(hits([100_000.0, 300_000.0, 200_000.0], slow)))  # RTW's mean not told from 0
+    assert "[unbounded]" in spread["ours"] and spread["verdict"] == "not confirmed"
+
+
+def test_ratio_ci_is_fiellers_interval_from_welchs_test() -> None:
+    """Each end of the ratio's CI is a ratio r at which Welch's test of num against r * den has p = 0.05 (the
+    test the difference's CI inverts); an exact side gives a one-sample test; a denominator whose own CI holds
+    0 leaves the ratio unbounded."""
+    num, den = np.array([2.0, 2.2, 1.8, 2.5]), np.array([1.0, 1.1, 0.9])
+    point, lo, hi = ratio_ci(num, den)
+    assert point == pytest.approx(num.mean() / den.mean()) and lo < point < hi
+    for r in (lo, hi):
+        assert stats.ttest_ind(num, r * den, equal_var=False).pvalue == pytest.approx(0.05, abs=1e-9)
+    _, lo1, hi1 = ratio_ci([3.0], den)
+    for r in (lo1, hi1):  # 3 = r * mean(den)  <=>  mean(den) = 3 / r
+        assert stats.ttest_1samp(den, 3.0 / r).pvalue == pytest.approx(0.05, abs=1e-9)
+    assert ratio_ci([1.0, 2.0, 3.0], [0.1, -0.1, 0.05])[1:] == (-np.inf, np.inf)
+    assert np.isnan(ratio_ci([1.0], [2.0])[1:]).all() and np.isnan(ratio_ci([1.0, 2.0], [0.0, 0.0])).all()
+
+
+@pytest.mark.parametrize("n", [3, 5, 10])
+def test_the_ratio_ci_covers_95_percent(n: int) -> None:
+    """Steps to a threshold, equal means: the ratio of the means' CI holds 1 in 93-97 % of 600 trials (the
+    percentile bootstrap it replaced: 80 / 88 / 94 % at 3 / 5 / 10 seeds)."""
+    rng = np.random.default_rng(10 + n)
+    a, b = rng.normal(300.0, 60.0, (600, n)), rng.normal(300.0, 60.0, (600, n))
+    cover = np.mean([lo <= 1.0 <= hi for _, lo, hi in (ratio_ci(x, y) for x, y in zip(a, b, strict=True))])
+    assert 0.93 <= cover <= 0.975

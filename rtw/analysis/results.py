@@ -158,23 +158,55 @@ def wilson_ci(successes: float, n: float, z: float = 1.959964) -> tuple[float, f
     return max(0.0, c - h), min(1.0, c + h)
 
 
-def ratio_ci(
-    num: Sequence[float], den: Sequence[float], n_resamples: int = CI_RESAMPLES, seed: int = 0
-) -> tuple[float, float, float]:
-    """``mean(num) / mean(den)`` and its 95 % bootstrap CI, resampling both groups independently."""
+def ratio_ci(num: Sequence[float], den: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
+    """``mean(num) / mean(den)`` of the finite values and its Fieller CI: the ratios ``r`` that Welch's t test of
+    ``mean(num) = r · mean(den)`` (the samples ``num`` and ``r · den``, independent) does not reject. A side with
+    one value counts as exact, as in :func:`diff_ci`; NaN if neither side has two values; ``-inf`` / ``inf``
+    where ``mean(den)`` is not itself distinguishable from 0 (the set is then unbounded).
+
+    Not a percentile bootstrap of the ratio, which covers 80 / 88 / 94 % at 3 / 5 / 10 seeds for a nominal
+    95 % (``tests/test_intervals.py``).
+    """
     a, b = np.asarray(num, float), np.asarray(den, float)
     a, b = a[np.isfinite(a)], b[np.isfinite(b)]
     if a.size == 0 or b.size == 0 or b.mean() == 0:
         return float("nan"), float("nan"), float("nan")
-    point = float(a.mean() / b.mean())
+    ma, mb = float(a.mean()), float(b.mean())
+    point = ma / mb
     if a.size < 2 and b.size < 2:
         return point, float("nan"), float("nan")
-    rng = np.random.default_rng(seed)
-    ra = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(axis=1)
-    rb = b[rng.integers(0, b.size, (n_resamples, b.size))].mean(axis=1)
-    r = ra / np.where(rb == 0, np.nan, rb)
-    low, high = np.nanpercentile(r, [2.5, 97.5])
-    return point, float(low), float(high)
+    va = float(a.var(ddof=1) / a.size) if a.size > 1 else 0.0
+    vb = float(b.var(ddof=1) / b.size) if b.size > 1 else 0.0
+    if va == 0 and vb == 0:
+        return point, point, point
+
+    def welch_df(r: float) -> float:  # of mean(a) - r mean(b), Welch-Satterthwaite
+        parts = [(q, n - 1) for q, n in ((va, a.size), (r * r * vb, b.size)) if n > 1 and q > 0]
+        var = sum(q for q, _ in parts)
+        return var**2 / sum(q**2 / dof for q, dof in parts) if var > 0 else math.inf
+
+    def roots(r: float) -> tuple[float, float] | None:  # (ma - x mb)^2 = t^2 (va + x^2 vb), t at r's df
+        t2 = float(sps.t.ppf(0.5 + confidence / 2, welch_df(r))) ** 2
+        lead = mb * mb - t2 * vb
+        if lead <= 0:
+            return None
+        h = math.sqrt(t2 * (va * lead + vb * ma * ma))
+        return (ma * mb - h) / lead, (ma * mb + h) / lead
+
+    ends = []
+    for side in (0, 1):  # the df depends on the ratio tested: iterate to the fixed point at each end
+        r = point
+        for _ in range(100):
+            found = roots(r)
+            if found is None:
+                r = -math.inf if side == 0 else math.inf
+                break
+            if abs(found[side] - r) <= 1e-12 * max(1.0, abs(r)):
+                r = found[side]
+                break
+            r = found[side]
+        ends.append(r)
+    return point, float(ends[0]), float(ends[1])
 
 
 def diff_ci(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:

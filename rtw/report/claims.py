@@ -107,8 +107,8 @@ def _table2_claims(rs: ResultSet, t2: pd.DataFrame) -> list[dict[str, str]]:
     ):
         claim = f"Abstract: RTW improves {task} success over ER"
         rule = (
-            "RTW - ER success with a 95 % Welch-t CI over seeds (RTW/ER - 1: percentile bootstrap); confirmed if the "
-            "CI is > 0"
+            "RTW - ER success with a 95 % Welch-t CI over seeds (RTW/ER - 1: Fieller's CI from Welch's test); "
+            "confirmed if the CI is > 0"
         )
         a = rs.final[(rs.final["task"] == task) & (rs.final["method"] == "rtw")]["success_rate"].to_numpy(float)
         b = rs.final[(rs.final["task"] == task) & (rs.final["method"] == "er")]["success_rate"].to_numpy(float)
@@ -118,11 +118,11 @@ def _table2_claims(rs: ResultSet, t2: pd.DataFrame) -> list[dict[str, str]]:
         if relative:
             point, lo, hi = ratio_ci(a, b)
             point, lo, hi = point - 1, lo - 1, hi - 1
-            ours = f"{100 * point:+.1f} % [{100 * lo:+.1f}, {100 * hi:+.1f}]"
+            ours = f"{100 * point:+.1f} % " + _interval(lo, hi, lambda x: f"{100 * x:+.1f}")
         else:
             point, lo, hi = diff_ci(a, b)
             ours = f"{100 * point:+.2f} points [{100 * lo:+.2f}, {100 * hi:+.2f}]"
-        v = VERDICTS[2] if not np.isfinite(lo) else VERDICTS[0] if lo > 0 else VERDICTS[1]
+        v = VERDICTS[2] if np.isnan(lo) else VERDICTS[0] if lo > 0 else VERDICTS[1]
         out.append(_claim(claim, paper_txt, ours, v, rule))
     return out
 
@@ -139,8 +139,9 @@ def _speed_claims(hits: pd.DataFrame) -> list[dict[str, str]]:
             paper_txt = f"{paper_value:g}x fewer steps than ER"
         rule = (
             "steps to threshold per seed, ER's seeds that never reached it counted at their budget (a lower bound, "
-            "so the ratio is one too), ER/RTW ratio of the means with a 95 % bootstrap CI; confirmed if every RTW "
-            "seed reached it and the CI is above 1 (the paper's magnitude is shown beside, not tested)"
+            "so the ratio and its CI's lower end are too; the upper end then bounds nothing), ER/RTW ratio of the "
+            "means with a 95 % Fieller CI (Welch's test); confirmed if every RTW seed reached it and the CI's lower "
+            "end is above 1 (the paper's magnitude is shown beside, not tested)"
         )
         h = hits[hits["task"] == task] if len(hits) else hits
         r = h[h["method"] == "rtw"] if len(h) else h
@@ -161,10 +162,10 @@ def _speed_claims(hits: pd.DataFrame) -> list[dict[str, str]]:
         if n_e < es_.size:
             reach += "; ER's others counted at their budget"
         if kind == "fraction":
-            ours = f"{100 * (1 - 1 / ratio):.0f} % fewer steps [{_pct_faster(lo)}, {_pct_faster(hi)}] ({reach})"
+            ours = f"{100 * (1 - 1 / ratio):.0f} % fewer steps {_interval(lo, hi, _pct_faster)} ({reach})"
         else:
-            ours = f"{ratio:.2f}x [{fmt(lo)}, {fmt(hi)}] ({reach})"
-        v = VERDICTS[2] if not np.isfinite(lo) else VERDICTS[0] if lo > 1 else VERDICTS[1]
+            ours = f"{ratio:.2f}x {_interval(lo, hi, fmt)} ({reach})"
+        v = VERDICTS[2] if np.isnan(lo) else VERDICTS[0] if lo > 1 else VERDICTS[1]
         out.append(_claim(claim, paper_txt, ours, v, rule))
     # "RR fails to reach this threshold" (nav)
     claim = "Fig. 3 nav: RR fails to reach 80 % success"
@@ -177,6 +178,11 @@ def _speed_claims(hits: pd.DataFrame) -> list[dict[str, str]]:
         v = VERDICTS[0] if n_ok == 0 else VERDICTS[1]
         out.append(_claim(claim, "RR never reaches 80 %", f"{n_ok}/{len(h)} RR seeds reached it", v, rule))
     return out
+
+
+def _interval(lo: float, hi: float, show: Callable[[float], str]) -> str:
+    """``[lo, hi]`` as ``show`` writes them, or ``[unbounded]`` where a ratio's denominator is not told from 0."""
+    return "[unbounded]" if np.isinf(lo) or np.isinf(hi) else f"[{show(lo)}, {show(hi)}]"
 
 
 def _pct_faster(ratio: float) -> str:
