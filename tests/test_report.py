@@ -212,6 +212,18 @@ def test_claims_have_computed_verdicts(made: tuple[Path, Path, list[Path]]) -> N
         assert claim in readme
 
 
+def test_a_headline_needs_two_seeds_of_each_learner(tmp_path: Path) -> None:
+    """One ER seed has no seed-to-seed spread to put in a CI: RTW vs ER is not tested against it as if exact."""
+    rng = np.random.default_rng(4)
+    for method, seeds in (("rtw", (0, 1, 2)), ("er", (0,))):
+        for seed in seeds:
+            _write_run(tmp_path / "data" / "smoke" / "nav" / method / f"seed{seed}", "nav", method, seed, rng)
+    report.make_all(tmp_path / "data", tmp_path / "figs")
+    cl = pd.read_csv(tmp_path / "figs" / "claims.csv").set_index("claim")
+    row = cl.loc["Abstract: RTW improves nav success over ER"]
+    assert row["verdict"] == "not testable with this data" and "two of each needed" in row["ours"]
+
+
 def test_missing_tasks_are_stated_not_fatal(tmp_path: Path) -> None:
     rng = np.random.default_rng(1)
     for seed in (0, 1):
@@ -494,6 +506,22 @@ def test_offroad_panels_of_two_result_sets_side_by_side(tmp_path: Path) -> None:
         "as the paper: RTW weights (1 seed)",
     ]
     assert len(task_panels(r.rs)) == 2  # nav and off-road of the shown set: Fig. 3 as before
+
+
+def test_an_ablations_difference_is_on_the_seeds_both_sides_have(tmp_path: Path) -> None:
+    """An ablation seed the base set lacks (seed 5 here; quick has 0-2) is in the ablation's own mean but not in
+    its difference to the base RTW, which pairs like with like."""
+    from rtw.report.tables import ablation_table
+
+    data = make_fixture(tmp_path / "data")
+    folder = data / "ablations" / "nav_rtw_updates5" / "nav" / "rtw" / "seed5"
+    _write_run(folder, "nav", "rtw", 5, np.random.default_rng(3), level=0.95)
+    row = ablation_table(data, "quick").set_index("variant").loc["nav_rtw_updates5"]
+    ab = results.final_table(data, "ablations/nav_rtw_updates5").set_index("seed")["success_rate"]
+    base = results.final_table(data, "quick")
+    base = base[(base["task"] == "nav") & (base["method"] == "rtw")].set_index("seed")["success_rate"]
+    assert row["seeds"] == "0 1 5" and row["success_mean"] == pytest.approx(ab.mean())
+    assert row["diff_vs_rtw"] == pytest.approx(ab.loc[[0, 1]].mean() - base.loc[[0, 1]].mean())
 
 
 def test_an_ablation_of_another_base_profile_is_not_set_beside_this_ones_rtw(tmp_path: Path) -> None:

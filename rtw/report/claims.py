@@ -115,6 +115,10 @@ def _table2_claims(rs: ResultSet, t2: pd.DataFrame) -> list[dict[str, str]]:
         if a.size == 0 or b.size == 0:
             out.append(_claim(claim, paper_txt, f"no {task} RTW and ER results yet", VERDICTS[2], rule))
             continue
+        if min(a.size, b.size) < 2:  # a learner's one seed is no exact value: its seed-to-seed spread is unknown
+            ours = f"RTW {a.size} seed(s), ER {b.size}: two of each needed"
+            out.append(_claim(claim, paper_txt, ours, VERDICTS[2], rule))
+            continue
         if relative:
             point, lo, hi = ratio_ci(a, b)
             point, lo, hi = point - 1, lo - 1, hi - 1
