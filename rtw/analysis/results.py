@@ -294,6 +294,7 @@ def mean_band(values: np.ndarray, confidence: float = 0.95, min_n: int = 2) -> t
     column (:func:`mean_ci` column by column); NaN where a column has fewer than ``min_n`` (≥ 2) finite values."""
     vals = np.asarray(values, dtype=float)
     finite = np.isfinite(vals)
+    vals = np.where(finite, vals, np.nan)
     n = finite.sum(axis=0)
     with np.errstate(all="ignore"), ignore_nan_warnings():
         mean = np.nanmean(vals, axis=0)
