@@ -258,7 +258,8 @@ def test_the_straight_at_goal_baseline_is_a_sweep_job(tmp_path):
 def test_sweep_shows_and_logs_the_runs_in_flight(tmp_path):
     lines = []
     jobs = [Job("nav", "er", 0), Job("nav", "rtw", 0)]
-    sweep("smoke", tmp_path, workers=1, only=jobs, echo=lines.append, progress_every_s=0.2)
+    # poll often: on a fast idle machine a smoke run can start and end between two polls 0.2 s apart
+    sweep("smoke", tmp_path, workers=1, only=jobs, echo=lines.append, progress_every_s=0.02)
     flight = [x for x in lines if "in flight" in x]
     assert any("nav/er/seed0" in x for x in flight) and any("nav/rtw/seed0" in x for x in flight)
     assert any(" steps (" in x and "success" in x for x in flight), flight
