@@ -180,13 +180,9 @@ def ratio_ci(num: Sequence[float], den: Sequence[float], confidence: float = 0.9
     if va == 0 and vb == 0:
         return point, point, point
 
-    def welch_df(r: float) -> float:  # of mean(a) - r mean(b), Welch-Satterthwaite
-        parts = [(q, n - 1) for q, n in ((va, a.size), (r * r * vb, b.size)) if n > 1 and q > 0]
-        var = sum(q for q, _ in parts)
-        return var**2 / sum(q**2 / dof for q, dof in parts) if var > 0 else math.inf
-
     def roots(r: float) -> tuple[float, float] | None:  # (ma - x mb)^2 = t^2 (va + x^2 vb), t at r's df
-        t2 = float(sps.t.ppf(0.5 + confidence / 2, welch_df(r))) ** 2
+        parts = [(q, n - 1) for q, n in ((va, a.size), (r * r * vb, b.size)) if n > 1 and q > 0]
+        t2 = float(sps.t.ppf(0.5 + confidence / 2, _welch_df(parts))) ** 2
         lead = mb * mb - t2 * vb
         if lead <= 0:
             return None
@@ -201,12 +197,18 @@ def ratio_ci(num: Sequence[float], den: Sequence[float], confidence: float = 0.9
             if found is None:
                 r = -math.inf if side == 0 else math.inf
                 break
-            if abs(found[side] - r) <= 1e-12 * max(1.0, abs(r)):
-                r = found[side]
+            r, previous = found[side], r
+            if abs(r - previous) <= 1e-12 * max(1.0, abs(previous)):
                 break
-            r = found[side]
         ends.append(r)
     return point, float(ends[0]), float(ends[1])
+
+
+def _welch_df(parts: Sequence[tuple[float, int]]) -> float:
+    """Welch-Satterthwaite degrees of freedom of a sum of independent variances ``(variance, dof)``; infinite
+    (normal quantiles) if the sum is 0."""
+    var = sum(q for q, _ in parts)
+    return var**2 / sum(q**2 / dof for q, dof in parts if q > 0) if var > 0 else math.inf
 
 
 def diff_ci(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
@@ -224,8 +226,7 @@ def diff_ci(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) ->
     var = sum(q for q, _ in parts)
     if var == 0:
         return point, point, point
-    df = var**2 / sum(q**2 / dof for q, dof in parts)  # Welch-Satterthwaite
-    h = float(sps.t.ppf(0.5 + confidence / 2, df)) * math.sqrt(var)
+    h = float(sps.t.ppf(0.5 + confidence / 2, _welch_df(parts))) * math.sqrt(var)
     return point, point - h, point + h
 
 

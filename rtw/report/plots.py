@@ -290,8 +290,8 @@ def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> F
 
             color = f"C{i}"
             ax.plot(grid, smooth(mean), color=color, lw=1.6, label=col.removeprefix("w_"))
-            if np.isfinite(lo).any():  # smoothing fills gaps from neighbours: no band where the seeds are too few
-                band = np.isfinite(lo)
+            band = np.isfinite(lo)  # smoothing fills gaps from neighbours: no band where the seeds are too few
+            if band.any():
                 ax.fill_between(grid, smooth(lo), smooth(hi), where=band, color=color, alpha=0.15, lw=0)
         steps_axis(ax, max_steps)
         ax.set_ylabel("auxiliary reward weight w", fontsize=10)
