@@ -133,13 +133,27 @@ def lag_display(detail: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def drift_display(data_dir: str | Path, profile: str, tasks: Sequence[str]) -> pd.DataFrame:
-    """Per task and weight: the teacher's policy mean, first tenth of the iterations -> last tenth, and the
-    drift (last minus first) as mean ± std over seeds (ddof 1) and seeds up
-    (:func:`rtw.analysis.teacher_signal.policy_drift`)."""
+CENTRED_TEACHER = {
+    "quick": {"nav": "ablations/nav_rtw_signal"},
+    "offroad_paper": {"offroad": "ablations/offroad_rtw_signal"},
+}
+"""Result set -> task -> the result set of the centred-weights teacher (issue 26.4, beyond the paper) at that
+set's settings, whose drift the drift table shows beside Table I's teacher's."""
+
+
+def drift_display(
+    data_dir: str | Path, profile: str, tasks: Sequence[str], variants: dict[str, str] | None = None
+) -> pd.DataFrame:
+    """Per task, teacher and weight: the teacher's policy mean, first tenth of the iterations -> last tenth,
+    and the drift (last minus first) as mean ± std over seeds (ddof 1) and seeds up
+    (:func:`rtw.analysis.teacher_signal.policy_drift`). ``variants`` (task -> result set) adds the rows of
+    another teacher's RTW runs of that task, where that result set exists."""
+    sources = [(task, "Table I's", profile) for task in tasks]
+    centred = "centred weights, beyond the paper"
+    sources += [(task, centred, v) for task, v in (variants or {}).items() if task in tasks]
     rows = []
-    for task in tasks:
-        found = rtw_runs(data_dir, profile, task)
+    for task, teacher, source in sources:
+        found = rtw_runs(data_dir, source, task)
         d = policy_drift([p for _, p, _ in found])
         for (_, term), g in d.groupby(["position", "term"], sort=True):
             drift = g["drift"].to_numpy(float)
@@ -147,6 +161,7 @@ def drift_display(data_dir: str | Path, profile: str, tasks: Sequence[str]) -> p
             rows.append(
                 {
                     "Task": TASK_LABELS.get(task, task),
+                    "Teacher (result set)": f"{teacher} (data/{source})",
                     "Weight": term,
                     "Policy mean, first tenth → last tenth (mean over seeds)": (
                         f"{g['first'].mean():.2f} → {g['last'].mean():.2f}"
@@ -163,7 +178,9 @@ DRIFT_NOTE = (
     "iterations minus the first tenth, per run. The teacher alone, on a reward that ignores `w`, drifts too "
     "(`python benchmarks/teacher_drift.py`: Table I's nav teacher on a success rate of 0.7 for 400 decisions; "
     "Table I's off-road teacher at `offroad_paper`'s own decision count, reward level and noise; "
-    'docs/decisions.md, "The teacher\'s drift"): a drift here is not by itself a sign of learning.\n\n'
+    'docs/decisions.md, "The teacher\'s drift"): a drift here is not by itself a sign of learning. Beside '
+    "Table I's teacher, where it was trained at these settings, the teacher with its weights centred in its "
+    "state (issue 26.4, beyond the paper), which drifts least on that benchmark.\n\n"
 )
 
 
@@ -306,7 +323,10 @@ def write_teacher_signal(
                 power_display(summary),
             ),
             ("Per lag (pooled)", lag_display(detail)),
-            ("The teacher's drift over training", drift_display(data_dir, profile, list(summary["task"]))),
+            (
+                "The teacher's drift over training",
+                drift_display(data_dir, profile, list(summary["task"]), CENTRED_TEACHER.get(profile)),
+            ),
         ]
         note = NOTE + _verdict(summary) + DRIFT_NOTE
     else:
