@@ -13,7 +13,13 @@ from scipy import stats as sps
 
 from rtw.analysis import teacher_signal as ts
 from rtw.report.resultset import bootstrap_footer
-from rtw.report.teacher_signal import CENTRED_TEACHER, detectable_effect, drift_display, write_teacher_signal
+from rtw.report.teacher_signal import (
+    CENTRED_TEACHER,
+    detectable_effect,
+    drift_display,
+    drift_sources,
+    write_teacher_signal,
+)
 
 TERMS = ("collision", "progress", "safety")
 SIGMA_E = 0.18
@@ -203,25 +209,36 @@ def test_policy_drift_is_last_tenth_minus_first_tenth_of_the_logged_mean() -> No
         assert got[2] == pytest.approx(-0.4 * got[0])  # falls 0.2 where the first rises 0.5
 
 
-def test_the_drift_table_shows_the_centred_teacher_beside_table_is_where_it_was_trained(tmp_path: Path) -> None:
-    data = _write_data(tmp_path / "data", "2026-12-19T20:00:00+0000", seeds=2)
+def test_the_drift_table_shows_the_centred_teacher_beside_the_papers_where_trained(tmp_path: Path) -> None:
+    data = _write_data(tmp_path / "data", "2026-12-13T20:00:00+0000", seeds=2)  # Table I's runs, before the fix
     variant = CENTRED_TEACHER["quick"]["nav"]
-    alone = drift_display(data, "quick", ["nav"], CENTRED_TEACHER["quick"])
-    assert len(alone) == len(TERMS) and alone["Teacher (result set)"].eq("Table I's (data/quick)").all()
-    for seed in range(3):  # the centred teacher's runs: every policy mean rises 0.5 -> 0.8
+    sources = drift_sources("quick", ["nav"])
+    assert sources == [("nav", "Table I's teacher", "quick"), ("nav", "centred weights, beyond the paper", variant)]
+    assert drift_sources("smoke", ["nav"]) == [("nav", "Table I's teacher", "smoke")]
+    alone = drift_display(data, sources)  # the centred teacher's result set does not exist yet: no rows
+    assert len(alone) == len(TERMS) and alone["Teacher (result set)"].eq("Table I's teacher (data/quick)").all()
+    rise = np.linspace(0.5, 0.8, 100)
+    for seed in range(3):  # the centred teacher's runs, after the fix: every policy mean rises 0.5 -> 0.8
         folder = data / variant / "nav" / "rtw" / f"seed{seed}"
         folder.mkdir(parents=True)
         run = synthetic_run(10 + seed, 0.0, n=100)
         for k in range(len(TERMS)):
-            run[f"teacher_mean_w{k}"] = np.linspace(0.5, 0.8, 100)
+            run[f"teacher_mean_w{k}"] = rise
         run.to_csv(folder / "progress.csv", index=False)
-    both = drift_display(data, "quick", ["nav"], CENTRED_TEACHER["quick"])
-    centred = both[both["Teacher (result set)"].str.contains(variant)]
+        prov = {"git_commit": "fedcba9876543210", "git_dirty": False, "started": "2026-12-19T20:00:00+0000"}
+        (folder / "provenance.json").write_text(json.dumps(prov))
+    both = drift_display(data, sources)
+    centred = both[both["Teacher (result set)"] == f"centred weights, beyond the paper (data/{variant})"]
     assert len(both) == 2 * len(TERMS) and list(centred["Weight"]) == list(TERMS)
     assert centred["Seeds up"].eq("3 of 3").all()
-    rise = np.linspace(0.5, 0.8, 100)
     assert centred["Drift ± std over seeds"].eq(f"{rise[-10:].mean() - rise[:10].mean():+.2f} ± 0.00").all()
-    assert len(drift_display(data, "quick", ["offroad"], CENTRED_TEACHER["quick"])) == 0  # no such task's runs
+    out = tmp_path / "figures"
+    out.mkdir()
+    write_teacher_signal(data, out, "quick")  # the report draws the centred rows and names their runs
+    md = (out / "teacher_signal.md").read_text()
+    assert f"centred weights, beyond the paper (data/{variant})" in md
+    assert f"data/{variant} (nav rtw)" in md and "fedcba9" in md
+    assert "2 of 5 RTW runs shown" in md  # Table I's 2 runs predate the bootstrap fix, the centred 3 do not
 
 
 def test_drift_setting_replays_the_runs_reward_level_noise_and_budget() -> None:

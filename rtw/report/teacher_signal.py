@@ -141,16 +141,23 @@ CENTRED_TEACHER = {
 set's settings, whose drift the drift table shows beside Table I's teacher's."""
 
 
-def drift_display(
-    data_dir: str | Path, profile: str, tasks: Sequence[str], variants: dict[str, str] | None = None
-) -> pd.DataFrame:
-    """Per task, teacher and weight: the teacher's policy mean, first tenth of the iterations -> last tenth,
-    and the drift (last minus first) as mean ± std over seeds (ddof 1) and seeds up
-    (:func:`rtw.analysis.teacher_signal.policy_drift`). ``variants`` (task -> result set) adds the rows of
-    another teacher's RTW runs of that task, where that result set exists."""
-    sources = [(task, "Table I's", profile) for task in tasks]
-    centred = "centred weights, beyond the paper"
-    sources += [(task, centred, v) for task, v in (variants or {}).items() if task in tasks]
+def drift_sources(profile: str, tasks: Sequence[str]) -> list[tuple[str, str, str]]:
+    """``(task, teacher, result set)`` of the drift table: per task, Table I's teacher in ``profile``, then
+    the centred-weights teacher where :data:`CENTRED_TEACHER` has it at ``profile``'s settings."""
+    centred = CENTRED_TEACHER.get(profile, {})
+    sources = []
+    for task in tasks:
+        sources.append((task, "Table I's teacher", profile))
+        if task in centred:
+            sources.append((task, "centred weights, beyond the paper", centred[task]))
+    return sources
+
+
+def drift_display(data_dir: str | Path, sources: Sequence[tuple[str, str, str]]) -> pd.DataFrame:
+    """Per ``(task, teacher, result set)`` of ``sources`` (:func:`drift_sources`) and weight: the teacher's
+    policy mean, first tenth of the iterations -> last tenth, and the drift (last minus first) as mean ± std
+    over seeds (ddof 1) and seeds up (:func:`rtw.analysis.teacher_signal.policy_drift`); a result set without
+    such runs gives no rows."""
     rows = []
     for task, teacher, source in sources:
         found = rtw_runs(data_dir, source, task)
@@ -179,8 +186,8 @@ DRIFT_NOTE = (
     "(`python benchmarks/teacher_drift.py`: Table I's nav teacher on a success rate of 0.7 for 400 decisions; "
     "Table I's off-road teacher at `offroad_paper`'s own decision count, reward level and noise; "
     'docs/decisions.md, "The teacher\'s drift"): a drift here is not by itself a sign of learning. Beside '
-    "Table I's teacher, where it was trained at these settings, the teacher with its weights centred in its "
-    "state (issue 26.4, beyond the paper), which drifts least on that benchmark.\n\n"
+    "Table I's teacher the table shows, where it was trained at this result set's settings, the teacher with "
+    "its weights centred in its state (issue 26.4, beyond the paper; on that benchmark it drifts least).\n\n"
 )
 
 
@@ -311,7 +318,12 @@ def write_teacher_signal(
     folders = (
         [f for f in results.run_folders(root, profile) if f.parent.name == "rtw"] if (root / profile).exists() else []
     )
-    folders = [f for f in folders if f.parent.parent.name in set(summary.get("task", []))]
+    tasks = list(summary.get("task", []))
+    folders = [f for f in folders if f.parent.parent.name in set(tasks)]
+    sources = drift_sources(profile, tasks)
+    for task, _, source in sources:  # the centred teacher's runs the drift table draws from
+        if source != profile and (root / source / task / "rtw").is_dir():
+            folders += [f for f in results.run_folders(root, source) if f.parent == root / source / task / "rtw"]
     label = folders_label(root, folders) if folders else f"data/{profile} (no RTW runs with the teacher's mean)"
     per_task = summary.rename(columns={c: f"task_{c}" for c in summary.columns if c != "task"})
     tidy = detail.merge(per_task, on="task", how="left") if len(summary) else detail
@@ -325,7 +337,7 @@ def write_teacher_signal(
             ("Per lag (pooled)", lag_display(detail)),
             (
                 "The teacher's drift over training",
-                drift_display(data_dir, profile, list(summary["task"]), CENTRED_TEACHER.get(profile)),
+                drift_display(data_dir, sources),
             ),
         ]
         note = NOTE + _verdict(summary) + DRIFT_NOTE
