@@ -82,6 +82,10 @@ STUDIES: dict[str, WrongExpertStudy] = {
             Candidate("calibration/nav_wrong_safety_time2", "safety per safe second, x2", "safety"),
             Candidate("calibration/nav_wrong_safety_time4", "safety per safe second, x4", "safety"),
             Candidate("calibration/nav_wrong_safety_time6", "safety per safe second, x6", "safety"),
+            # the second round, declared 2026-12-24 after x2-x6 all drove ER to 0 % and before it ran
+            Candidate("calibration/nav_wrong_safety_time1p25", "safety per safe second, x1.25", "safety"),
+            Candidate("calibration/nav_wrong_safety_time1p5", "safety per safe second, x1.5", "safety"),
+            Candidate("calibration/nav_wrong_safety_time1p75", "safety per safe second, x1.75", "safety"),
         ),
         study="misspecified/nav_wrong",
     ),
