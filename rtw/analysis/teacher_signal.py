@@ -190,17 +190,22 @@ def transitions_needed(effect: float, sigma: float, alpha: float = ALPHA, power:
     return (k * sigma / effect) ** 2
 
 
-def rtw_runs(root: str | Path, profile: str, task: str, method: str = "rtw") -> list[tuple[int, pd.DataFrame, dict]]:
-    """``(seed, progress, config)`` of every ``method`` run of ``task`` in ``root/profile``, by seed."""
+def rtw_run_folders(root: str | Path, profile: str, task: str, method: str = "rtw") -> list[Path]:
+    """Every ``method`` run folder of ``task`` in ``root/profile`` with a non-empty ``progress.csv``, by path."""
     base = Path(root) / profile / task / method
     if not base.exists():
         return []
+    return [
+        f
+        for f in run_folders(root, profile)
+        if f.parent == base and (f / "progress.csv").exists() and (f / "progress.csv").stat().st_size > 0
+    ]
+
+
+def rtw_runs(root: str | Path, profile: str, task: str, method: str = "rtw") -> list[tuple[int, pd.DataFrame, dict]]:
+    """``(seed, progress, config)`` of every run of :func:`rtw_run_folders`, by seed."""
     out = []
-    for folder in run_folders(root, profile):
-        if folder.parent != base or not (folder / "progress.csv").exists():
-            continue
-        if (folder / "progress.csv").stat().st_size == 0:
-            continue
+    for folder in rtw_run_folders(root, profile, task, method):
         config = read_json(folder / "config.json") if (folder / "config.json").exists() else {}
         out.append((int(folder.name.removeprefix("seed")), pd.read_csv(folder / "progress.csv"), config))
     return sorted(out, key=lambda r: r[0])

@@ -15,13 +15,13 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
-from rtw.analysis import results
 from rtw.analysis.teacher_signal import (
     ALPHA,
     LAGS,
     POOLED,
     POWER,
     policy_drift,
+    rtw_run_folders,
     rtw_runs,
     teacher_signal,
     transitions_needed,
@@ -315,15 +315,11 @@ def write_teacher_signal(
     ``profile``'s RTW runs; returns the files written and the summary (:func:`signal_summary`)."""
     summary, detail = signal_summary(data_dir, profile)
     root = Path(data_dir)
-    folders = (
-        [f for f in results.run_folders(root, profile) if f.parent.name == "rtw"] if (root / profile).exists() else []
-    )
     tasks = list(summary.get("task", []))
-    folders = [f for f in folders if f.parent.parent.name in set(tasks)]
     sources = drift_sources(profile, tasks)
-    for task, _, source in sources:  # the centred teacher's runs the drift table draws from
-        if source != profile and (root / source / task / "rtw").is_dir():
-            folders += [f for f in results.run_folders(root, source) if f.parent == root / source / task / "rtw"]
+    # the runs the tables draw from: the profile's RTW runs, then the centred teacher's of the drift table
+    folders = [f for task in tasks for f in rtw_run_folders(root, profile, task)]
+    folders += [f for task, _, source in sources if source != profile for f in rtw_run_folders(root, source, task)]
     label = folders_label(root, folders) if folders else f"data/{profile} (no RTW runs with the teacher's mean)"
     per_task = summary.rename(columns={c: f"task_{c}" for c in summary.columns if c != "task"})
     tidy = detail.merge(per_task, on="task", how="left") if len(summary) else detail
