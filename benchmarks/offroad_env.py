@@ -15,8 +15,10 @@ steps after the first 0.5 s of each episode (acceleration excluded).
 
 Last stdout line: JSON ``{"steps_per_s_with_resets", "scaling_2proc", "flat_tilt_deg", "physics_hz", ...}``;
 ``steps_per_s_with_resets`` (= ``steps_per_s_1proc``) is one env in this process on the default
-task, resets included; ``..._fresh_terrains`` the same without terrain replays and ``..._v1_task``
-the first task's env (hills_v1, 11 x 11 patch), measured in the same run.
+task, resets included; ``..._fresh_terrains`` the same without terrain replays, ``..._paper_task`` the
+env of the task as the paper specifies it (``rtw/profiles/offroad_paper.toml``'s env settings: the body
+collides, terms per step) and ``..._v1_task`` the first task's env (hills_v1, 11 x 11 patch), measured in
+the same run.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import numpy as np  # noqa: E402
 from rtw.envs.offroad.config import OffroadConfig  # noqa: E402
 from rtw.envs.offroad.env import make_vec
 from rtw.evaluation.controllers import StraightAtGoalController  # noqa: E402
+from rtw.sweep.profiles import load_profile  # noqa: E402
 
 
 def _proc_cpu_s(pid: int) -> float:
@@ -200,6 +203,12 @@ def main() -> None:
     print(f"1 env, 1 process: {r1:.0f} control steps/s wall, {c1:.0f} per CPU-second ({e1} episodes)")
     r_fresh, _, e_fresh = throughput(1, "dummy", args.steps, cfg, terrain_repeats=1)
     print(f"  the same, a fresh terrain every episode (terrain_repeats=1): {r_fresh:.0f} steps/s ({e_fresh} episodes)")
+    paper_env = load_profile("offroad_paper").run_config("offroad", "er", 0).env
+    r_paper, _, e_paper = throughput(1, "dummy", args.steps, OffroadConfig.from_overrides(**paper_env), **paper_env)
+    print(
+        f"  the task as the paper specifies it (offroad_paper.toml, {paper_env}): "
+        f"{r_paper:.0f} steps/s ({e_paper} episodes)"
+    )
     v1 = OffroadConfig.from_overrides(**V1_TASK)
     r_v1, _, e_v1 = throughput(1, "dummy", args.steps, v1, **V1_TASK)
     print(f"  the first task (hills_v1, offroad_v1.toml), same code: {r_v1:.0f} steps/s ({e_v1} episodes)")
@@ -233,6 +242,7 @@ def main() -> None:
             {
                 "steps_per_s_with_resets": round(r1, 1),
                 "steps_per_s_with_resets_fresh_terrains": round(r_fresh, 1),
+                "steps_per_s_with_resets_paper_task": round(r_paper, 1),
                 "steps_per_s_with_resets_v1_task": round(r_v1, 1),
                 "steps_per_s_1proc": round(r1, 1),
                 "scaling_2proc": round(r2 / r1, 3),
