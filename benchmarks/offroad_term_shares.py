@@ -1,9 +1,11 @@
 """Each off-road reward term's share of the return, raw and after VecNormalize's scaling and clip.
 
 For the committed runs' form (speed, stall and tilt per second, clip 10) and the paper's per-step
-form, with and without the clip, on the offroad_paper task (body colliding, extended observation):
-the straight-at-goal heuristic (2 m/s) and privileged MPPI drive the first ``--n`` held-out terrains
-with the expert weights (see :mod:`rtw.evaluation.term_shares`).
+form, with and without the clip, on the offroad_paper task (``rtw/profiles/offroad_paper.toml``'s env
+settings but the form: the body collides): the straight-at-goal heuristic (2 m/s) and privileged MPPI
+drive the first ``--n`` held-out terrains with the expert weights (see :mod:`rtw.evaluation.term_shares`).
+The controllers read no more of the student's observation than the goal's bearing, so its options (the
+far patch and body rates, on in the measurement of 2026-12-18) do not change the shares.
 
     python benchmarks/offroad_term_shares.py [--n 30] [--no-mppi]
 
@@ -16,8 +18,9 @@ import argparse
 import json
 
 from rtw.evaluation.term_shares import term_shares
+from rtw.sweep.profiles import load_profile
 
-TASK = {"body_collision": True, "far_patch_forward_m": (4.5, 8.0), "obs_body_rates": True}
+TASK = {k: v for k, v in load_profile("offroad_paper").run_config("offroad", "er", 0).env.items() if k != "aux_per"}
 FORMS = {
     "per_second_clip10": ({"aux_per": "second"}, 10.0),
     "per_second_noclip": ({"aux_per": "second"}, 1e6),

@@ -705,3 +705,21 @@ def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -
     verdicts = beyond.beyond_table(data).set_index(["a_profile", "b_method"])
     assert verdicts.loc[(study.study, "er"), "verdict"] == "better"
     assert verdicts.loc[(study.study, "half"), "diff"] == pytest.approx(106.0)
+
+
+def test_the_paper_tasks_table_says_how_many_declared_runs_are_finished(tmp_path):
+    from rtw.report.offroad import sweep_state
+    from rtw.sweep.profiles import load_profile
+
+    p = load_profile("offroad_paper")
+    train = [j for j in p.jobs() if j.kind == "train"]
+    assert sweep_state(tmp_path, "offroad_paper").startswith(f"Its sweep is in progress: 0 of the {len(train)}")
+    for j in train[:-1]:
+        j.folder(tmp_path, p.result_set).mkdir(parents=True)
+        (j.folder(tmp_path, p.result_set) / "eval.json").write_text("{}")
+    assert f"{len(train) - 1} of the {len(train)} training runs" in sweep_state(tmp_path, "offroad_paper")
+    last = train[-1].folder(tmp_path, p.result_set)
+    last.mkdir(parents=True)
+    (last / "eval.json").write_text("{}")
+    assert sweep_state(tmp_path, "offroad_paper").startswith(f"All {len(train)} training runs")
+    assert "0 of its 15 Table III proxy runs" in sweep_state(tmp_path, "offroad_paper")

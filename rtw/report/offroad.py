@@ -130,10 +130,10 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
         data_dir,
         out,
         PAPER_PROFILE,
-        "Table II, off-road as the paper specifies it (offroad_paper; runs finished so far)",
+        "Table II, off-road as the paper specifies it (offroad_paper)",
         "The off-road task with the car's body colliding, speed, stall and tilt paid per step at the paper's "
         "values, no reward clip and Table I's student for 3 M steps (`rtw/profiles/offroad_paper.toml`; "
-        f"docs/decisions.md, '{PAPER_SECTION}'). Its sweep is in progress: only finished runs are shown.\n\n",
+        f"docs/decisions.md, '{PAPER_SECTION}'). {sweep_state(data_dir, PAPER_PROFILE)}\n\n",
     )
     written += _paired(data_dir, out, profile, "offroad_paired")
     if profile != PAPER_PROFILE:
@@ -150,6 +150,24 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
         "Kept as measured then.\n\n",
     )
     return written
+
+
+def sweep_state(data_dir: Path, profile: str) -> str:
+    """One sentence: how many of ``profile``'s declared training runs (and Table III proxy runs, if it
+    declares any) have a result (``eval.json``) in ``data_dir``; while some training run is missing, that
+    only the finished ones are shown."""
+    from rtw.sweep.profiles import load_profile  # not at the top: the report reads profiles only here
+
+    p = load_profile(profile)
+    counts = {}
+    for kind in ("train", "proxy"):
+        jobs = [j for j in p.jobs() if j.kind == kind]
+        counts[kind] = (sum((j.folder(data_dir, p.result_set) / "eval.json").exists() for j in jobs), len(jobs))
+    (done, n), (proxy_done, n_proxy) = counts["train"], counts["proxy"]
+    proxies = f" {proxy_done} of its {n_proxy} Table III proxy runs have a result." if n_proxy else ""
+    if done == n:
+        return f"All {n} training runs its profile declares are finished.{proxies}"
+    return f"Its sweep is in progress: {done} of the {n} training runs it declares are finished and shown.{proxies}"
 
 
 def _calibration(

@@ -32,10 +32,10 @@ ARTEFACTS = {
         "(docs/decisions.md, 'The rock-field terrain')"
     ),
     "offroad_paper_calibration": "The same calibration for the task as the paper specifies it (data/offroad_paper)",
-    "table2_offroad_paper": "Table II, off-road half, of the task as the paper specifies it (its finished runs)",
+    "table2_offroad_paper": "Table II, off-road half, of the task as the paper specifies it",
     "offroad_paired": "Off-road success differences paired by held-out terrain, 95 % CI over the terrains",
     "table3_offroad_paper": "Table III's simulation proxy for the students of the task as the paper specifies it",
-    "offroad_paper_paired": "The same paired differences for the task as the paper specifies it (its finished runs)",
+    "offroad_paper_paired": "The same paired differences for the task as the paper specifies it",
     "offroad_paper_seeds": "Every finished run of the task as the paper specifies it, seed by seed (RTW's weights too)",
     "table2_offroad_v1": "Table II, off-road half, of the first off-road task (hills_v1, data/offroad_v1)",
     "misspecified_expert": "Navigation with a mis-specified safety term: ER vs RTW, and RTW's weight on the term",
