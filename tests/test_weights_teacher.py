@@ -186,21 +186,24 @@ def test_teacher_does_not_bootstrap_across_an_episode_boundary(lag):
     )
     rewards = [0.2, 0.7, 0.4, 0.9, 0.3]
     _, _, updates = _captured_updates(cfg, rewards)
-    returns = updates[0][0]
+    returns, advantages, values = updates[0]
     # the first update holds one whole teacher episode of 2 transitions: no bootstrap at its end
     r = rewards[lag : lag + 2]
     np.testing.assert_allclose(returns, [r[0] + g * r[1], r[1]], rtol=1e-5)
+    np.testing.assert_allclose(advantages, returns - values, rtol=1e-5, atol=1e-6)
 
 
-def test_centred_weights_bound_the_teachers_drift_on_a_reward_that_ignores_them():
+@pytest.mark.parametrize("reward", ["constant", "rising"])
+def test_centred_weights_bound_the_teachers_drift_on_a_reward_that_ignores_them(reward):
     """With ``w`` in the state the critic uses it as a positive input while it learns a positive
     return, so V rises with w and the bootstrap credits larger weights: every weight drifts up on a
-    w-independent reward (measured, 16 seeds x 400 decisions: +0.15, +0.10, +0.12). Held centred
-    (w - 0.5) the drift is bounded (+0.04, -0.00, -0.03); benchmarks/teacher_drift.py has the rest."""
+    w-independent reward (measured, 16 seeds x 400 decisions: +0.15, +0.10, +0.12 on a constant success,
+    +0.19, +0.15, +0.14 on one rising 0.3 -> 0.9). Held centred (w - 0.5) the drift is bounded (+0.04,
+    -0.00, -0.03; rising +0.03, -0.02, -0.03); benchmarks/teacher_drift.py has the rest."""
     from rtw.method.teacher import teacher_drift
 
-    centred = np.array([teacher_drift(3, seed=s, decisions=300, center_weights=True) for s in range(6)])
-    paper = np.array([teacher_drift(3, seed=s, decisions=300) for s in range(6)])
+    centred = np.array([teacher_drift(3, seed=s, decisions=300, reward=reward, center_weights=True) for s in range(6)])
+    paper = np.array([teacher_drift(3, seed=s, decisions=300, reward=reward) for s in range(6)])
     assert np.all(np.abs(centred.mean(0)) < 0.07), centred.mean(0)
     assert paper.mean() > centred.mean() + 0.04, (paper.mean(0), centred.mean(0))
 
