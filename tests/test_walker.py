@@ -201,3 +201,34 @@ def test_a_killed_walker_run_resumes_to_the_uninterrupted_one(tmp_path):
     assert (
         results.read_json(full.dir / "eval.json")["summary"] == results.read_json(resumed.dir / "eval.json")["summary"]
     )
+
+
+def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, tmp_path):
+    import shutil
+
+    from rtw.report.walker import RL_ZOO_PPO, walker_display, walker_table, write_walker
+
+    out, data = trained
+    sources = {
+        ("rtw", 0): Job("walker", "rtw", 0).folder(out, "smoke"),
+        ("rtw", 1): Job("walker", "rtw", 0).folder(out, "smoke"),
+        ("er", 0): Job("walker", "er", 0).folder(data, "gym_smoke"),
+    }
+    for (method, seed), src in sources.items():
+        shutil.copytree(src, Job("walker", method, seed).folder(tmp_path, "walker"))
+    table = walker_table(tmp_path)
+    assert list(table["method"]) == ["er", "rtw"] and list(table["n_seeds"]) == [1, 2]
+    rtw = results.read_json(sources[("rtw", 0)] / "eval.json")["summary"]
+    row = table.set_index("method").loc["rtw"]
+    assert row["primary_return_mean"] == pytest.approx(rtw["primary_return"])
+    assert row["primary_return_std"] == pytest.approx(0.0, abs=1e-9)  # the same run twice
+    assert row["fall_rate"] == pytest.approx(1 - rtw["success_rate"])
+    shown = walker_display(table)
+    assert (
+        shown["Method"].iloc[-1].startswith("PPO, rl-zoo3") and f"{RL_ZOO_PPO['env_return']:.0f}" in shown.iloc[-1, 2]
+    )
+    figs = tmp_path / "figs"
+    figs.mkdir()
+    written = {p.name for p in write_walker(tmp_path, figs)}
+    assert {"walker.md", "walker.csv", "fig4_walker.png"} <= written
+    assert write_walker(tmp_path / "empty", tmp_path) == []

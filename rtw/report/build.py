@@ -25,6 +25,7 @@ from rtw.report.readmes import figures_readme, update_report
 from rtw.report.resultset import ResultSet, bootstrap_footer, folders_label, load, proxy_friction_note
 from rtw.report.teacher_signal import STEM as SIGNAL_STEM
 from rtw.report.teacher_signal import compact_display, write_teacher_signal
+from rtw.report.walker import write_walker
 
 
 @dataclass
@@ -237,6 +238,11 @@ def misspecified_expert(r: Report) -> None:
         r.written += save_figure(fig, r.out, study.stem, label)
 
 
+def walker(r: Report) -> None:
+    """Walker2d-v5 (beyond the paper): every method's returns beside rl-zoo3's PPO, and RTW's weights."""
+    r.written += write_walker(r.data_dir, r.out)
+
+
 def fig3_learning_curves(r: Report) -> None:
     """Fig. 3: held-out success vs environment steps."""
     r.written += save_figure(plot_learning_curves(r.rs, r.shared["hits"]), r.out, "fig3_learning_curves", r.label)
@@ -321,6 +327,7 @@ STEPS: list[Callable[[Report], None]] = [
     offroad_tables,
     weight_landscape,
     misspecified_expert,
+    walker,
     fig3_learning_curves,
     fig4_weight_evolution,
     offroad_paper_figures,

@@ -259,7 +259,7 @@ def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> F
     ``panels``), mean over seeds with a pointwise 95 % t CI (:func:`rtw.analysis.results.mean_band`, as
     Fig. 3), both smoothed with a centred running mean; a dashed line at the expert's weight w = 1."""
     panels = task_panels(rs) if panels is None else panels
-    fig = Figure(figsize=(4.8 * len(panels), 4.6))
+    fig = Figure(figsize=(max(4.8 * len(panels), 8.0), 4.6))  # room for the title over one panel
     axes = fig.subplots(1, len(panels), squeeze=False)
     for ax, (panel_rs, task, panel_title) in zip(axes[0], panels, strict=True):
         title = f"{panel_title}: RTW weights"
