@@ -44,6 +44,9 @@ def test_committed_notebooks_have_no_errors_and_no_machine_paths() -> None:
                 assert out["output_type"] != "error", f"{path.name} holds an error output"
                 text = str(out.get("text", "")) + str(out.get("data", {}).get("text/plain", ""))
                 assert repo not in text and sys.prefix not in text, f"{path.name} leaks a machine path"
+                data = out.get("data", {})
+                shown = "image/png" in data or "<Figure size" not in data.get("text/plain", "")
+                assert shown, f"{path.name} shows a figure as its repr only (wrap it: Image(report.to_png(fig)))"
 
 
 def test_strip_paths_replaces_machine_folders() -> None:
