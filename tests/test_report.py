@@ -707,7 +707,7 @@ def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -
     assert verdicts.loc[(study.study, "half"), "diff"] == pytest.approx(106.0)
 
 
-def test_the_paper_tasks_table_says_how_many_declared_runs_are_finished(tmp_path):
+def test_the_paper_tasks_table_says_how_many_declared_runs_are_finished(tmp_path: Path) -> None:
     from rtw.report.offroad import sweep_state
     from rtw.sweep.profiles import load_profile
 
@@ -722,4 +722,8 @@ def test_the_paper_tasks_table_says_how_many_declared_runs_are_finished(tmp_path
     last.mkdir(parents=True)
     (last / "eval.json").write_text("{}")
     assert sweep_state(tmp_path, "offroad_paper").startswith(f"All {len(train)} training runs")
-    assert "0 of its 15 Table III proxy runs" in sweep_state(tmp_path, "offroad_paper")
+    proxies = [j for j in p.jobs() if j.kind == "proxy"]
+    assert f"0 of its {len(proxies)} Table III proxy runs" in sweep_state(tmp_path, "offroad_paper")
+    proxies[0].folder(tmp_path, p.result_set).mkdir(parents=True)
+    (proxies[0].folder(tmp_path, p.result_set) / "eval.json").write_text("{}")
+    assert f"1 of its {len(proxies)} Table III proxy runs" in sweep_state(str(tmp_path), "offroad_paper")

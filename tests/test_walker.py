@@ -203,32 +203,38 @@ def test_a_killed_walker_run_resumes_to_the_uninterrupted_one(tmp_path):
     )
 
 
-def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, tmp_path):
+def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, tmp_path, monkeypatch):
     import shutil
+    from types import SimpleNamespace
 
-    from rtw.report.walker import RL_ZOO_PPO, walker_display, walker_table, write_walker
+    from rtw.analysis.results import mean_ci
+    from rtw.report import walker
 
     out, data = trained
-    sources = {
-        ("rtw", 0): Job("walker", "rtw", 0).folder(out, "smoke"),
-        ("rtw", 1): Job("walker", "rtw", 0).folder(out, "smoke"),
-        ("er", 0): Job("walker", "er", 0).folder(data, "gym_smoke"),
+    sources = {  # two different runs as RTW's two seeds, so that the spread is not 0
+        ("walker", "rtw", 0): Job("walker", "rtw", 0).folder(out, "smoke"),
+        ("walker", "rtw", 1): Job("walker", "primary_only", 0).folder(data, "gym_smoke"),
+        ("walker", "er", 0): Job("walker", "er", 0).folder(data, "gym_smoke"),
+        ("misspecified/walker_wrong", "er", 5): Job("walker", "er", 0).folder(data, "gym_smoke"),
     }
-    for (method, seed), src in sources.items():
-        shutil.copytree(src, Job("walker", method, seed).folder(tmp_path, "walker"))
-    table = walker_table(tmp_path)
-    assert list(table["method"]) == ["er", "rtw"] and list(table["n_seeds"]) == [1, 2]
-    rtw = results.read_json(sources[("rtw", 0)] / "eval.json")["summary"]
-    row = table.set_index("method").loc["rtw"]
-    assert row["primary_return_mean"] == pytest.approx(rtw["primary_return"])
-    assert row["primary_return_std"] == pytest.approx(0.0, abs=1e-9)  # the same run twice
-    assert row["fall_rate"] == pytest.approx(1 - rtw["success_rate"])
-    shown = walker_display(table)
-    assert (
-        shown["Method"].iloc[-1].startswith("PPO, rl-zoo3") and f"{RL_ZOO_PPO['env_return']:.0f}" in shown.iloc[-1, 2]
-    )
+    for (profile, method, seed), src in sources.items():
+        shutil.copytree(src, Job("walker", method, seed).folder(tmp_path, profile))
+    # the wrong expert's study is shown once the declared rule has chosen it
+    assert [rs.profile for rs, _ in walker.walker_sets(tmp_path)] == ["walker"]
+    chosen = [SimpleNamespace(task="walker", profile="misspecified/walker_wrong")]
+    monkeypatch.setattr(walker, "chosen_studies", lambda root: chosen)
+    table = walker.walker_table(tmp_path)
+    runs = [results.read_json(sources[("walker", "rtw", s)] / "eval.json")["summary"] for s in (0, 1)]
+    for metric in ("primary_return", "env_return", "distance_m"):
+        row = table[(table["profile"] == "walker") & (table["method"] == "rtw") & (table["metric"] == metric)].iloc[0]
+        vals = [r[metric] for r in runs]
+        assert row["n_seeds"] == 2 and row["seeds"] == "0 1"
+        assert row["mean"] == pytest.approx(np.mean(vals)) and row["std"] == pytest.approx(np.std(vals, ddof=1))
+        assert (row["mean_ci_low"], row["mean_ci_high"]) == pytest.approx(mean_ci(vals))
+    shown = walker.walker_display(table)
+    assert list(shown["Method"]) == ["ER", "RTW", "wrong expert: ER", "PPO, rl-zoo3 (Walker2d-v3, one agent)"]
+    assert f"{walker.RL_ZOO_PPO['env_return']:.0f} ± {walker.RL_ZOO_PPO['env_return_std']:.0f}" in shown.iloc[-1, 3]
     figs = tmp_path / "figs"
     figs.mkdir()
-    written = {p.name for p in write_walker(tmp_path, figs)}
-    assert {"walker.md", "walker.csv", "fig4_walker.png"} <= written
-    assert write_walker(tmp_path / "empty", tmp_path) == []
+    assert {"walker.md", "walker.csv", "fig4_walker.png"} <= {p.name for p in walker.write_walker(tmp_path, figs)}
+    assert walker.write_walker(tmp_path / "empty", tmp_path) == []

@@ -173,7 +173,9 @@ def test_teacher_bootstraps_from_the_stored_transitions_successor(lag):
     successor = seen[2]
     expected = np.array([r[0] + g * r[1] + g * g * _value(t, successor), r[1] + g * _value(t, successor)])
     np.testing.assert_allclose(returns, expected, rtol=1e-5)
-    np.testing.assert_allclose(advantages, expected - values, rtol=1e-5, atol=1e-6)
+    v = np.array([_value(t, seen[0]), _value(t, seen[1])])  # the critic never trains here (train is captured)
+    np.testing.assert_allclose(values, v, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(advantages, expected - v, rtol=1e-5, atol=1e-6)
     if lag == 1:  # the state after the current iteration would give another bootstrap: not used
         assert not np.allclose(t.observation(), successor)
 
@@ -185,12 +187,13 @@ def test_teacher_does_not_bootstrap_across_an_episode_boundary(lag):
         n_steps=2, gamma=g, gae_lambda=1.0, reward="success_rate", reward_scale=1.0, reward_lag=lag, episode_length=2
     )
     rewards = [0.2, 0.7, 0.4, 0.9, 0.3]
-    _, _, updates = _captured_updates(cfg, rewards)
+    t, seen, updates = _captured_updates(cfg, rewards)
     returns, advantages, values = updates[0]
     # the first update holds one whole teacher episode of 2 transitions: no bootstrap at its end
     r = rewards[lag : lag + 2]
     np.testing.assert_allclose(returns, [r[0] + g * r[1], r[1]], rtol=1e-5)
-    np.testing.assert_allclose(advantages, returns - values, rtol=1e-5, atol=1e-6)
+    v = np.array([_value(t, seen[0]), _value(t, seen[1])])
+    np.testing.assert_allclose(advantages, [r[0] + g * r[1] - v[0], r[1] - v[1]], rtol=1e-5, atol=1e-6)
 
 
 @pytest.mark.parametrize("reward", ["constant", "rising"])

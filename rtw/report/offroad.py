@@ -152,13 +152,13 @@ def write_offroad_tables(data_dir: str | Path, out: Path, profile: str) -> list[
     return written
 
 
-def sweep_state(data_dir: Path, profile: str) -> str:
+def sweep_state(data_dir: str | Path, profile: str) -> str:
     """One sentence: how many of ``profile``'s declared training runs (and Table III proxy runs, if it
     declares any) have a result (``eval.json``) in ``data_dir``; while some training run is missing, that
     only the finished ones are shown."""
-    from rtw.sweep.profiles import load_profile  # not at the top: the report reads profiles only here
+    from rtw.sweep.profiles import load_profile  # not at the top, as in rtw.report.tables
 
-    p = load_profile(profile)
+    p, data_dir = load_profile(profile), Path(data_dir)
     counts = {}
     for kind in ("train", "proxy"):
         jobs = [j for j in p.jobs() if j.kind == kind]
