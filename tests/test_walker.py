@@ -223,7 +223,7 @@ def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, 
     assert [rs.profile for rs, _ in walker.walker_sets(tmp_path)] == ["walker"]
     chosen = [SimpleNamespace(task="walker", profile="misspecified/walker_wrong")]
     monkeypatch.setattr(walker, "chosen_studies", lambda root: chosen)
-    table = walker.walker_table(tmp_path)
+    table = walker.walker_table(walker.walker_sets(tmp_path))
     runs = [results.read_json(sources[("walker", "rtw", s)] / "eval.json")["summary"] for s in (0, 1)]
     for metric in ("primary_return", "env_return", "distance_m"):
         row = table[(table["profile"] == "walker") & (table["method"] == "rtw") & (table["metric"] == metric)].iloc[0]

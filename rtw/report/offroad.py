@@ -156,13 +156,14 @@ def sweep_state(data_dir: str | Path, profile: str) -> str:
     """One sentence: how many of ``profile``'s declared training runs (and Table III proxy runs, if it
     declares any) have a result (``eval.json``) in ``data_dir``; while some training run is missing, that
     only the finished ones are shown."""
-    from rtw.sweep.profiles import load_profile  # not at the top, as in rtw.report.tables
+    from rtw.sweep.jobs import finished  # not at the top, as in rtw.report.tables
+    from rtw.sweep.profiles import load_profile
 
     p, data_dir = load_profile(profile), Path(data_dir)
     counts = {}
     for kind in ("train", "proxy"):
         jobs = [j for j in p.jobs() if j.kind == kind]
-        counts[kind] = (sum((j.folder(data_dir, p.result_set) / "eval.json").exists() for j in jobs), len(jobs))
+        counts[kind] = (sum(finished(j, data_dir, p.result_set) for j in jobs), len(jobs))
     (done, n), (proxy_done, n_proxy) = counts["train"], counts["proxy"]
     proxies = f" {proxy_done} of its {n_proxy} Table III proxy runs have a result." if n_proxy else ""
     if done == n:

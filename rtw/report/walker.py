@@ -60,12 +60,12 @@ def walker_sets(data_dir: str | Path) -> list[tuple[ResultSet, str]]:
     return [(load(root, p), prefix) for p, prefix in profiles if (root / p / TASK).is_dir()]
 
 
-def walker_table(data_dir: str | Path) -> pd.DataFrame:
+def walker_table(sets: list[tuple[ResultSet, str]]) -> pd.DataFrame:
     """Table II's tidy rows (:func:`rtw.report.tables.table2`: per method and metric of
     :data:`~rtw.report.paper.GYM_METRICS`, mean, std and t CI of the mean over seeds) of the walker task of
-    each set of :func:`walker_sets`, with ``label`` (the row's name) and ``seeds``."""
+    each of ``sets`` (:func:`walker_sets`), with ``label`` (the row's name) and ``seeds``."""
     parts = []
-    for rs, prefix in walker_sets(data_dir):
+    for rs, prefix in sets:
         t2 = table2(rs)
         t2 = t2[t2["task"] == TASK]
         seeds = (
@@ -95,9 +95,9 @@ def walker_display(table: pd.DataFrame) -> pd.DataFrame:
             row = {"Method": g["label"].iloc[0], "Seeds": g["seeds"].iloc[0]}
             rows.append(row | {name: _cell(g.loc[m], m) for m, name, *_ in GYM_METRICS})
     z = RL_ZOO_PPO
-    zoo = {name: "–" for _, name, *_ in GYM_METRICS} | {
-        "Env return (the profile's env reward, w = 1)": f"{z['env_return']:.0f} ± {z['env_return_std']:.0f} "
-        f"(over {z['episodes']} episodes)"
+    columns = {m: name for m, name, *_ in GYM_METRICS}
+    zoo = dict.fromkeys(columns.values(), "–") | {
+        columns["env_return"]: f"{z['env_return']:.0f} ± {z['env_return_std']:.0f} (over {z['episodes']} episodes)"
     }
     rows.append({"Method": f"PPO, rl-zoo3 ({z['env']}, one agent)", "Seeds": "–"} | zoo)
     return pd.DataFrame(rows)
@@ -112,7 +112,7 @@ def weights_figure(sets: list[tuple[ResultSet, str]]) -> Figure:
 def write_walker(data_dir: str | Path, out: Path) -> list[Path]:
     """``walker.{csv,md,tex}`` and ``fig4_walker.{png,pdf}``, if ``data_dir`` holds any walker run."""
     sets = walker_sets(data_dir)
-    table = walker_table(data_dir)
+    table = walker_table(sets)
     if table.empty:
         return []
     label = "; ".join(rs.label() for rs, _ in sets)
