@@ -36,11 +36,12 @@ def test_the_curve_band_is_the_t_interval_at_each_point() -> None:
     """Fig. 3's and Fig. 4's bands: column by column the interval of :func:`mean_ci`, on the seeds that have a
     value there (a seed whose curve ends early is NaN past its end); no band where one seed is left."""
     vals = np.array([[0.1, 0.2, 0.3, 0.4], [0.3, 0.1, 0.5, np.nan], [0.2, 0.4, np.nan, np.nan]])
-    lo, hi = mean_band(vals)
+    mean, lo, hi = mean_band(vals)
     for j in range(3):
         assert (lo[j], hi[j]) == pytest.approx(mean_ci(vals[:, j]), abs=1e-12)
-    assert np.isnan(lo[3]) and np.isnan(hi[3])
-    lo3, _ = mean_band(vals, min_n=3)  # the figures draw a band only where 3 seeds have a value
+        assert mean[j] == pytest.approx(np.nanmean(vals[:, j]), abs=1e-12)
+    assert np.isnan(lo[3]) and np.isnan(hi[3]) and mean[3] == pytest.approx(0.4)
+    _, lo3, _ = mean_band(vals, min_n=3)  # the figures draw a band only where 3 seeds have a value
     assert np.isfinite(lo3[:2]).all() and np.isnan(lo3[2:]).all()
 
 

@@ -290,9 +290,12 @@ def _two_level_ci(a: np.ndarray, b: np.ndarray, n_resamples: int = CI_RESAMPLES,
     return [float(lo), float(hi)]
 
 
-def mean_band(values: np.ndarray, confidence: float = 0.95, min_n: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """Pointwise Student-t CI of the mean over seeds (rows) at each column, on the finite values of each
-    column (:func:`mean_ci` column by column); NaN where a column has fewer than ``min_n`` (≥ 2) finite values."""
+def mean_band(
+    values: np.ndarray, confidence: float = 0.95, min_n: int = 2
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pointwise mean over seeds (rows) at each column and its Student-t CI, on the finite values of each
+    column (:func:`mean_ci` column by column): ``(mean, lo, hi)``. The mean is NaN where a column has no finite
+    value, the bounds where it has fewer than ``min_n`` (≥ 2)."""
     vals = np.asarray(values, dtype=float)
     finite = np.isfinite(vals)
     vals = np.where(finite, vals, np.nan)
@@ -302,7 +305,7 @@ def mean_band(values: np.ndarray, confidence: float = 0.95, min_n: int = 2) -> t
         se = np.nanstd(vals, axis=0, ddof=1) / np.sqrt(n)
         h = sps.t.ppf(0.5 + confidence / 2, np.maximum(n - 1, 1)) * se
     h = np.where(n >= max(2, min_n), h, np.nan)
-    return mean - h, mean + h
+    return mean, mean - h, mean + h
 
 
 @contextlib.contextmanager

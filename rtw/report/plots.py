@@ -12,7 +12,7 @@ from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas), safe t
 from matplotlib.legend import Legend
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-from rtw.analysis.results import ignore_nan_warnings, mean_band
+from rtw.analysis.results import mean_band
 from rtw.report.paper import METHOD_COLORS, METHOD_LABELS, PAPER_TASKS, TASK_LABELS, THRESHOLDS
 from rtw.report.resultset import ResultSet
 
@@ -188,9 +188,7 @@ def plot_learning_curves(rs: ResultSet, hits: pd.DataFrame | None = None, panels
             grid, vals = seed_curves(prog[prog["method"] == method], "eval_success_rate")
             if grid.size == 0:
                 continue
-            with ignore_nan_warnings():
-                mean = np.nanmean(vals, axis=0)
-            lo, hi = mean_band(vals, min_n=BAND_MIN_SEEDS)
+            mean, lo, hi = mean_band(vals, min_n=BAND_MIN_SEEDS)
             seeds.append(vals.shape[0])
             max_steps = max(max_steps, float(grid.max()))
             ls, lw = CURVE_STYLES.get(method, ("-", 1.4))
@@ -279,9 +277,7 @@ def plot_weight_evolution(rs: ResultSet, panels: list[Panel] | None = None) -> F
             if grid.size == 0:
                 continue
             max_steps = max(max_steps, float(grid.max()))
-            with ignore_nan_warnings():
-                mean = np.nanmean(vals, axis=0)
-            lo, hi = mean_band(vals, min_n=BAND_MIN_SEEDS)
+            mean, lo, hi = mean_band(vals, min_n=BAND_MIN_SEEDS)
             # the sampled weights jitter with the teacher's exploration: show a centred running mean
             window = max(1, len(grid) // WEIGHT_SMOOTHING)
 
