@@ -285,6 +285,13 @@ def test_in_flight_line_reads_progress_of_a_locked_run(tmp_path):
         "in flight nav/er/seed0: 1.50M/3.00M steps (50 %), success 0.50, held-out 0.25, 2.0 min, ~2.0 min left"
     )
     assert read_in_flight(folder, "nav/er/seed0", is_running=lambda lock: False) is None
+    # a Gymnasium task's success is only "did not fall": the line also gives that evaluation's primary return
+    (folder / "progress.csv").write_text(
+        "iteration,timesteps,success_rate,eval_success_rate,eval_primary_return\n"
+        "0,8192,0.1,0.5,812.34\n1,1500000,0.5,,\n"
+    )
+    line = read_in_flight(folder, "walker/er/seed0", now=(folder / "lock").stat().st_mtime + 120).line()
+    assert ", held-out 0.50 (primary return 812.3), 2.0 min" in line
     # a resumed run: the time left follows its whole training time (wall_s), not this session's
     (folder / "progress.csv").write_text("iteration,timesteps,success_rate,wall_s\n0,1500000,0.5,600\n")
     line = read_in_flight(folder, "nav/er/seed0", now=(folder / "lock").stat().st_mtime + 120).line()

@@ -5,7 +5,7 @@ run already writes it: the lock file of a running job and the ``progress.csv`` i
 every iteration (:mod:`rtw.train.loop`). :class:`SweepMonitor` polls them from a thread of the sweep's
 own process and writes, every ``interval_s``, a line per run in flight::
 
-    [00:41:07] in flight nav/rtw/seed0: 1.23M/3.00M steps (41 %), success 0.62, held-out 0.55, 3.9 min, ~5.6 min left
+    [00:41:07] in flight walker/er/seed0: 0.41M/1.00M steps (41 %), held-out 1.00 (primary return 812.3), 9.9 min
 
 to the terminal (through the sweep's ``echo``) and, with a time stamp, to ``<out>/[<group>/]<profile>/sweep.log``,
 which also receives every finished-run line.
@@ -44,6 +44,9 @@ class InFlight:
     """Success rate of the last periodic held-out evaluation (0-1)."""
     train_wall_s: float | None = None
     """The run's training wall time so far, over every session of a resumed run (s; ``progress.csv``)."""
+    held_out_return: float | None = None
+    """Mean primary-term return per episode of that evaluation (the task's reward units): on a Gymnasium
+    task, whose success is only "did not fall", the figure that tells how a run is doing."""
 
     def line(self) -> str:
         text = f"in flight {self.name}: "
@@ -55,6 +58,8 @@ class InFlight:
             text += f", success {self.success:.2f}"
         if self.held_out is not None:
             text += f", held-out {self.held_out:.2f}"
+            if self.held_out_return is not None:
+                text += f" (primary return {self.held_out_return:.1f})"
         text += f", {self.elapsed_s / 60:.1f} min"
         spent = self.train_wall_s if self.train_wall_s else self.elapsed_s  # a resumed run: its whole time
         if 0 < frac < 1:
@@ -101,11 +106,13 @@ def read_in_flight(
     total = None
     if (folder / "config.json").exists():
         total = int(json.loads((folder / "config.json").read_text())["total_timesteps"])
-    held_out = next((v for r in reversed(rows) if (v := finite_number(r.get("eval_success_rate"))) is not None), None)
+    evaluated = next((r for r in reversed(rows) if finite_number(r.get("eval_success_rate")) is not None), {})
+    held_out, held_out_return = (finite_number(evaluated.get(k)) for k in ("eval_success_rate", "eval_primary_return"))
     last = rows[-1]
     steps = finite_number(last.get("timesteps"))
     success, wall = finite_number(last.get("success_rate")), finite_number(last.get("wall_s"))
-    return InFlight(name, elapsed, None if steps is None else int(steps), total, success, held_out, wall)
+    steps = None if steps is None else int(steps)
+    return InFlight(name, elapsed, steps, total, success, held_out, wall, held_out_return)
 
 
 class SweepMonitor:
