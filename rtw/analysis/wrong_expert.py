@@ -98,6 +98,9 @@ STUDIES: dict[str, WrongExpertStudy] = {
             Candidate("calibration/walker_wrong_ctrl100", "control cost x100", "ctrl"),
             Candidate("calibration/walker_wrong_survive3", "survive reward x3", "survive"),
             Candidate("calibration/walker_wrong_survive10", "survive reward x10", "survive"),
+            # the second round, declared 2026-12-24 before the first round's last run finished (x10 seed 1)
+            Candidate("calibration/walker_wrong_survive20", "survive reward x20", "survive"),
+            Candidate("calibration/walker_wrong_survive30", "survive reward x30", "survive"),
         ),
         study="misspecified/walker_wrong",
     ),
