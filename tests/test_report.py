@@ -685,7 +685,7 @@ def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -
     assert misspecified.chosen_studies(data) == []
     for seed in (0, 1):
         run(study.correct, "er", seed, 1000.0)
-        for candidate, forward in zip(study.candidates, (900.0, 500.0, 800.0, 100.0), strict=True):
+        for candidate, forward in zip(study.candidates, (900.0, 500.0, 800.0, 100.0, 0.0, 0.0), strict=True):
             run(candidate.profile, "er", seed, forward)
     (chosen,) = misspecified.chosen_studies(data)
     assert (chosen.profile, chosen.term, chosen.methods) == (study.study, "ctrl", ("er", "rtw", "half"))

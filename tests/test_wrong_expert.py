@@ -94,7 +94,7 @@ def _walker_choice(root: Path) -> None:
     """Hand-built ER results on which the declared rule picks the control cost at 100x (ratio 0.5)."""
     study = STUDIES["walker"]
     _er(root, study.correct, {0: 1000.0, 1: 1000.0}, "primary_return", "walker")
-    for (profile, _, _), score in zip(study.candidates, (900.0, 500.0, 800.0, 100.0), strict=True):
+    for (profile, _, _), score in zip(study.candidates, (900.0, 500.0, 800.0, 100.0, 0.0, 0.0), strict=True):
         _er(root, profile, {0: score, 1: score}, "primary_return", "walker")
 
 
