@@ -5,7 +5,8 @@ run already writes it: the lock file of a running job and the ``progress.csv`` i
 every iteration (:mod:`rtw.train.loop`). :class:`SweepMonitor` polls them from a thread of the sweep's
 own process and writes, every ``interval_s``, a line per run in flight::
 
-    [00:41:07] in flight walker/er/seed0: 0.41M/1.00M steps (41 %), held-out 1.00 (primary return 812.3), 9.9 min
+    [00:41:07] in flight walker/er/seed0: 410k/1.00M steps (41 %), success 0.00, held-out 1.00 (primary return 812.3),
+    9.9 min, ~14.2 min left  (one line)
 
 to the terminal (through the sweep's ``echo``) and, with a time stamp, to ``<out>/[<group>/]<profile>/sweep.log``,
 which also receives every finished-run line.
