@@ -699,6 +699,9 @@ def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -
     assert set(table["method"]) == {"er", "rtw", "half"} and (table["profile"] == study.correct).sum() == 1
     shown = misspecified.misspecified_display(table)
     assert "Forward return [95 % CI]" in shown and "w = 0.5" in set(shown["Method"])
+    # one seed a side: the difference is shown, its interval (undefined) as dashes, not as nan
+    one = misspecified.misspecified_display(table.assign(diff_ci_low=np.nan, diff_ci_high=np.nan))
+    assert "+300.0 [–, –]" in set(one["RTW − ER (return) [95 % CI]"])
     fig = misspecified.plot_wrong_term_weight(data, study=chosen)
     (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() > 1.5]
     np.testing.assert_allclose(line.get_ydata(), [0.5, 0.1])

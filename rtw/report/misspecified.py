@@ -158,7 +158,8 @@ def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
     def signed(d: float, lo: float, hi: float) -> str:
         if not np.isfinite(d):
             return ""
-        return f"{scale * d:+.1f} [{scale * lo:+.1f}, {scale * hi:+.1f}]"
+        band = f"{scale * lo:+.1f}, {scale * hi:+.1f}" if np.isfinite(lo) and np.isfinite(hi) else "–, –"  # one seed
+        return f"{scale * d:+.1f} [{band}]"
 
     means = (
         pct_ci(table, "mean")
