@@ -9,9 +9,12 @@ import numpy as np
 import pandas as pd
 
 
-def fmt(x: float, digits: int = 2) -> str:
-    """``x`` with ``digits`` decimals, or an en dash where it is missing or not finite."""
-    return "–" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+def fmt(x: float, digits: int = 2, signed: bool = False) -> str:
+    """``x`` with ``digits`` decimals (and its sign, ``+`` too, if ``signed``), or an en dash where it is
+    missing or not finite."""
+    if x is None or not np.isfinite(x):
+        return "–"
+    return f"{x:+.{digits}f}" if signed else f"{x:.{digits}f}"
 
 
 def fmt_pm(mean: float, std: float, n: int | None = None, digits: int = 2) -> str:

@@ -158,8 +158,8 @@ def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
     def signed(d: float, lo: float, hi: float) -> str:
         if not np.isfinite(d):
             return ""
-        band = f"{scale * lo:+.1f}, {scale * hi:+.1f}" if np.isfinite(lo) and np.isfinite(hi) else "–, –"  # one seed
-        return f"{scale * d:+.1f} [{band}]"
+        lo_text, d_text, hi_text = (fmt(scale * v, 1, signed=True) for v in (lo, d, hi))
+        return f"{d_text} [{lo_text}, {hi_text}]"
 
     means = (
         pct_ci(table, "mean")
