@@ -203,7 +203,7 @@ def main() -> None:
     print(f"1 env, 1 process: {r1:.0f} control steps/s wall, {c1:.0f} per CPU-second ({e1} episodes)")
     r_fresh, _, e_fresh = throughput(1, "dummy", args.steps, cfg, terrain_repeats=1)
     print(f"  the same, a fresh terrain every episode (terrain_repeats=1): {r_fresh:.0f} steps/s ({e_fresh} episodes)")
-    paper_env = load_profile("offroad_paper").run_config("offroad", "er", 0).env
+    paper_env = load_profile("offroad_paper").env("offroad")
     r_paper, _, e_paper = throughput(1, "dummy", args.steps, OffroadConfig.from_overrides(**paper_env), **paper_env)
     print(
         f"  the task as the paper specifies it (offroad_paper.toml, {paper_env}): "

@@ -20,7 +20,7 @@ import json
 from rtw.evaluation.term_shares import term_shares
 from rtw.sweep.profiles import load_profile
 
-TASK = {k: v for k, v in load_profile("offroad_paper").run_config("offroad", "er", 0).env.items() if k != "aux_per"}
+TASK = {k: v for k, v in load_profile("offroad_paper").env("offroad").items() if k != "aux_per"}
 FORMS = {
     "per_second_clip10": ({"aux_per": "second"}, 10.0),
     "per_second_noclip": ({"aux_per": "second"}, 1e6),

@@ -666,7 +666,9 @@ def test_the_offroad_paper_set_gets_a_table3_of_its_proxy_runs(tmp_path: Path) -
     assert "offroad_proxy" in text.splitlines()[2]  # the label names the proxy runs, not the students'
 
 
-def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -> None:
+def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(
+    tmp_path: Path, walker_candidate_returns: tuple[float, ...]
+) -> None:
     """Once the rule has chosen a Walker2d wrong expert (here the control cost x100, hand-built ER results),
     its study is reported by the forward return, with w = 0.5, and the figure draws RTW's weight on ctrl."""
     from rtw.analysis.wrong_expert import STUDIES
@@ -685,7 +687,7 @@ def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(tmp_path: Path) -
     assert misspecified.chosen_studies(data) == []
     for seed in (0, 1):
         run(study.correct, "er", seed, 1000.0)
-        for candidate, forward in zip(study.candidates, (900.0, 500.0, 800.0, 100.0, 0.0, 0.0), strict=True):
+        for candidate, forward in zip(study.candidates, walker_candidate_returns, strict=True):
             run(candidate.profile, "er", seed, forward)
     (chosen,) = misspecified.chosen_studies(data)
     assert (chosen.profile, chosen.term, chosen.methods) == (study.study, "ctrl", ("er", "rtw", "half"))

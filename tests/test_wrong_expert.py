@@ -90,11 +90,11 @@ def test_every_declared_candidate_changes_its_one_term_by_its_multiple(task: str
         assert cfg.total_timesteps == base.total_timesteps and cfg.student == base.student
 
 
-def _walker_choice(root: Path) -> None:
+def _walker_choice(root: Path, returns: tuple[float, ...]) -> None:
     """Hand-built ER results on which the declared rule picks the control cost at 100x (ratio 0.5)."""
     study = STUDIES["walker"]
     _er(root, study.correct, {0: 1000.0, 1: 1000.0}, "primary_return", "walker")
-    for (profile, _, _), score in zip(study.candidates, (900.0, 500.0, 800.0, 100.0, 0.0, 0.0), strict=True):
+    for (profile, _, _), score in zip(study.candidates, returns, strict=True):
         _er(root, profile, {0: score, 1: score}, "primary_return", "walker")
 
 
@@ -104,14 +104,16 @@ def _study_profile(tmp_path: Path, candidate: str, methods: str, seeds: str) -> 
     return path
 
 
-def test_the_chosen_experts_study_is_held_to_the_declaration(tmp_path: Path) -> None:
+def test_the_chosen_experts_study_is_held_to_the_declaration(
+    tmp_path: Path, walker_candidate_returns: tuple[float, ...]
+) -> None:
     """Its study runs the chosen candidate's terms, ER, RTW and w = 0.5, on seeds the candidates did not
     (those chose it); before the rule has chosen it cannot run at all."""
     study, data = STUDIES["walker"], tmp_path / "data"
     good = ('"er", "rtw", "half"', "5, 6, 7, 8, 9")
     with pytest.raises(ValueError, match="has chosen no wrong expert for walker"):
         check_study_profile(data, study, _study_profile(tmp_path, "calibration/walker_wrong_ctrl100", *good))
-    _walker_choice(data)
+    _walker_choice(data, walker_candidate_returns)
     assert chosen_candidate(data, study) == study.candidates[1]
     prof = check_study_profile(data, study, _study_profile(tmp_path, "calibration/walker_wrong_ctrl100", *good))
     assert prof.run_config("walker", "rtw", 5).env["ctrl_cost_weight"] == pytest.approx(0.1)
@@ -125,7 +127,9 @@ def test_the_chosen_experts_study_is_held_to_the_declaration(tmp_path: Path) -> 
             check_study_profile(data, study, _study_profile(tmp_path, candidate, methods, seeds))
 
 
-def test_a_sweep_refuses_a_study_profile_that_breaks_the_declaration(tmp_path: Path) -> None:
+def test_a_sweep_refuses_a_study_profile_that_breaks_the_declaration(
+    tmp_path: Path, walker_candidate_returns: tuple[float, ...]
+) -> None:
     study = STUDIES["walker"]
     base = load_profile("calibration/walker_wrong_ctrl100")
     data = {**base.data, "sweep": {**base.data["sweep"], "methods": ["er", "rtw", "half"], "seeds": [0, 1, 2, 3, 4]}}
@@ -133,7 +137,7 @@ def test_a_sweep_refuses_a_study_profile_that_breaks_the_declaration(tmp_path: P
     check_declared(tmp_path, Profile(data, "walker_wrong", "my_own"))  # not the study's result set: not held
     with pytest.raises(ValueError, match="has chosen no wrong expert"):
         check_declared(tmp_path, as_study)
-    _walker_choice(tmp_path)
+    _walker_choice(tmp_path, walker_candidate_returns)
     with pytest.raises(ValueError, match="are the candidates'"):
         check_declared(tmp_path, as_study)
 

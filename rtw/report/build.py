@@ -17,7 +17,7 @@ import pandas as pd
 from rtw.analysis import results
 from rtw.report import beyond, landscape, misspecified, tables
 from rtw.report.claims import claims, proxy_claims, smoke_verdicts
-from rtw.report.format import fmt, markdown_table, write_table
+from rtw.report.format import fmt_ci, markdown_table, write_table
 from rtw.report.offroad import PAPER_PROFILE, write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
@@ -109,7 +109,7 @@ def steps_to_threshold(r: Report) -> None:
             "Threshold": [f"{100 * x:.0f} %" for x in tt["threshold"]],
             "Seeds reached": [f"{a}/{b}" for a, b in zip(tt["n_reached"], tt["n_seeds"], strict=True)],
             "Steps (mean [95 % CI])": [
-                f"{fmt(m, 0)} [{fmt(lo, 0)}, {fmt(hi, 0)}]"
+                fmt_ci(m, lo, hi, 0)
                 for m, lo, hi in zip(tt["steps_mean"], tt["steps_ci_low"], tt["steps_ci_high"], strict=True)
             ],
         }

@@ -17,6 +17,16 @@ def fmt(x: float, digits: int = 2, signed: bool = False) -> str:
     return f"{x:+.{digits}f}" if signed else f"{x:.{digits}f}"
 
 
+def fmt_interval(lo: float, hi: float, digits: int = 2, signed: bool = False) -> str:
+    """``[lo, hi]``, each bound as :func:`fmt` writes it."""
+    return f"[{fmt(lo, digits, signed)}, {fmt(hi, digits, signed)}]"
+
+
+def fmt_ci(x: float, lo: float, hi: float, digits: int = 2, signed: bool = False) -> str:
+    """``x [lo, hi]``: an estimate and its interval, each as :func:`fmt` writes it."""
+    return f"{fmt(x, digits, signed)} {fmt_interval(lo, hi, digits, signed)}"
+
+
 def fmt_pm(mean: float, std: float, n: int | None = None, digits: int = 2) -> str:
     """``mean ± std`` (``(n=1)`` appended for a single seed), or an en dash without a mean."""
     if not np.isfinite(mean):
@@ -27,8 +37,8 @@ def fmt_pm(mean: float, std: float, n: int | None = None, digits: int = 2) -> st
 
 def pct_ci(table: pd.DataFrame, mean: str = "success_mean", low: str = "ci_low", high: str = "ci_high") -> list[str]:
     """Per row, fractions ``mean [low, high]`` as percent with one decimal (en dashes where missing)."""
-    pct = lambda v: fmt(100 * v, 1)  # noqa: E731
-    return [f"{pct(m)} [{pct(lo)}, {pct(hi)}]" for m, lo, hi in zip(table[mean], table[low], table[high], strict=True)]
+    rows = zip(table[mean], table[low], table[high], strict=True)
+    return [fmt_ci(100 * m, 100 * lo, 100 * hi, 1) for m, lo, hi in rows]
 
 
 def markdown_table(df: pd.DataFrame) -> str:

@@ -25,7 +25,7 @@ from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
 from rtw.analysis import results, wrong_expert
 from rtw.analysis.results import diff_ci, mean_ci
-from rtw.report.format import fmt, pct_ci
+from rtw.report.format import fmt, fmt_ci, pct_ci
 
 
 @dataclass(frozen=True)
@@ -158,16 +158,12 @@ def misspecified_display(table: pd.DataFrame) -> pd.DataFrame:
     def signed(d: float, lo: float, hi: float) -> str:
         if not np.isfinite(d):
             return ""
-        lo_text, d_text, hi_text = (fmt(scale * v, 1, signed=True) for v in (lo, d, hi))
-        return f"{d_text} [{lo_text}, {hi_text}]"
+        return fmt_ci(scale * d, scale * lo, scale * hi, 1, signed=True)
 
     means = (
         pct_ci(table, "mean")
         if success
-        else [
-            f"{fmt(m, 0)} [{fmt(lo, 0)}, {fmt(hi, 0)}]"
-            for m, lo, hi in zip(table["mean"], table["ci_low"], table["ci_high"], strict=True)
-        ]
+        else [fmt_ci(m, lo, hi, 0) for m, lo, hi in zip(table["mean"], table["ci_low"], table["ci_high"], strict=True)]
     )
     return pd.DataFrame(
         {

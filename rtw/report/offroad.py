@@ -19,7 +19,7 @@ from rtw.analysis.results import (
     run_folders,
 )
 from rtw.report import tables
-from rtw.report.format import fmt, write_table
+from rtw.report.format import fmt, fmt_interval, write_table
 from rtw.report.resultset import bootstrap_footer, folders_label, load, proxy_friction_note
 
 V1_PROFILE = "offroad_v1"
@@ -247,9 +247,6 @@ def paired_display(t: pd.DataFrame) -> pd.DataFrame:
             return f"seeds {ids[0]}-{ids[-1]}"
         return "seeds " + ", ".join(map(str, ids))
 
-    def ci(lo: float, hi: float) -> str:
-        return f"[{100 * lo:+.1f}, {100 * hi:+.1f}]" if pd.notna(lo) and pd.notna(hi) else "–"
-
     rows = []
     for r in t.itertuples():
         rows.append(
@@ -258,8 +255,10 @@ def paired_display(t: pd.DataFrame) -> pd.DataFrame:
                 "Runs": f"{seeds(r.a, r.seeds_a)} / {seeds(r.b, r.seeds_b)}",
                 "Terrains": r.terrains,
                 "Success difference (points)": f"{100 * r.difference:+.1f}",
-                "95 % CI, terrains (seeds fixed)": ci(r.ci95_low, r.ci95_high),
-                "95 % CI, seeds and terrains": ci(r.ci95_seeds_low, r.ci95_seeds_high),
+                "95 % CI, terrains (seeds fixed)": fmt_interval(100 * r.ci95_low, 100 * r.ci95_high, 1, signed=True),
+                "95 % CI, seeds and terrains": fmt_interval(
+                    100 * r.ci95_seeds_low, 100 * r.ci95_seeds_high, 1, signed=True
+                ),
             }
         )
     return pd.DataFrame(rows)

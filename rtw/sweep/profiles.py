@@ -147,6 +147,10 @@ class Profile:
         except (TypeError, ValueError) as exc:
             raise ValueError(f"profile {self.name!r}, [{task}]: {exc}") from exc
 
+    def env(self, task: str) -> dict[str, Any]:
+        """The task's env settings as its runs resolve them (``[<task>.env]`` over ``extends``)."""
+        return dict(self.run_config(task, self.methods[0] if self.methods else "er", 0).env)
+
     def check_env(self, task: str) -> None:
         """Raise ``ValueError`` for an override of ``[<task>.env]`` (``[proxy]`` for the proxy) that the
         task's config refuses (an unknown field, a bad value), before anything is built or written."""
@@ -156,7 +160,7 @@ class Profile:
             cfg = self.proxy_config()
             where, task, env = "[proxy]", "offroad", {**cfg.env, "difficulty": cfg.difficulty}
         else:
-            where, env = f"[{task}.env]", self.run_config(task, self.methods[0] if self.methods else "er", 0).env
+            where, env = f"[{task}.env]", self.env(task)
         try:
             envs.task_config(task, **env)
         except (TypeError, ValueError) as exc:
