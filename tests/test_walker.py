@@ -108,6 +108,55 @@ def test_the_walker_profile_is_rl_zoo3s_ppo_at_its_budget(tmp_path):
     assert plan.todo == jobs and list(tmp_path.iterdir()) == []  # planned, nothing written
 
 
+RL_ZOO3_HALFCHEETAH_PPO = {  # rl-baselines3-zoo hyperparams/ppo.yml, HalfCheetah-v4 (its policy_kwargs included)
+    "n_envs": 1,
+    "batch_size": 64,
+    "n_steps": 512,
+    "gamma": 0.98,
+    "learning_rate": 2.0633e-05,
+    "ent_coef": 0.000401762,
+    "clip_range": 0.1,
+    "n_epochs": 20,
+    "gae_lambda": 0.92,
+    "max_grad_norm": 0.8,
+    "vf_coef": 0.58096,
+    "net_arch": [256, 256],
+    "log_std_init": -2.0,
+    "activation": "relu",
+    "ortho_init": False,
+    "normalize_obs": True,
+    "normalize_reward": True,
+}
+
+
+def test_the_halfcheetah_profile_builds_rl_zoo3s_ppo(tmp_path):
+    """Its student is rl-zoo3's HalfCheetah entry, policy_kwargs too: the SB3 policy built from it has ReLU
+    layers of 256, std e^-2 and no orthogonal init (SB3's default init would be orthogonal)."""
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from rtw.method.ppo import SpacesOnlyEnv, make_ppo
+    from rtw.runs.config import StudentConfig
+
+    profile = load_profile("halfcheetah")
+    assert (profile.tasks, profile.methods, profile.seeds) == (["halfcheetah"], ["er", "rtw"], [0, 1, 2, 3, 4])
+    cfg = profile.run_config("halfcheetah", "rtw", 0)
+    assert cfg.total_timesteps == 1_000_000 and cfg.eval.final_instances >= 20
+    assert {k: getattr(cfg.student, k) for k in RL_ZOO3_HALFCHEETAH_PPO} == RL_ZOO3_HALFCHEETAH_PPO
+    spaces = envs.make("halfcheetah", 1, seed=0)
+    env = DummyVecEnv([lambda: SpacesOnlyEnv(spaces.observation_space, spaces.action_space)])
+    policy = make_ppo(env, cfg.student, seed=0).policy
+    layers = list(policy.mlp_extractor.policy_net)
+    assert [type(m) for m in layers] == [torch.nn.Linear, torch.nn.ReLU, torch.nn.Linear, torch.nn.ReLU]
+    assert [m.out_features for m in layers[::2]] == [256, 256]
+    assert torch.allclose(policy.log_std, torch.full_like(policy.log_std, -2.0))
+    assert not policy.ortho_init
+    tanh = make_ppo(env, load_profile("walker").run_config("walker", "er", 0).student, seed=0).policy
+    assert tanh.ortho_init and isinstance(list(tanh.mlp_extractor.policy_net)[1], torch.nn.Tanh)
+    with pytest.raises(ValueError, match="activation must be one of"):
+        StudentConfig(activation="gelu")
+
+
 def test_status_lists_the_walker_sweep(tmp_path, capsys):
     assert main(["status", "--profile", "walker", "--out", str(tmp_path), "--data", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.splitlines()

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnv
+from torch import nn
 
 PPO_FIELDS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef")
 """PPO's own arguments that both agents' configs hold under these names."""
@@ -16,7 +17,8 @@ PPO_FIELDS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "ga
 
 def make_ppo(env: VecEnv, config: Any, *, seed: int, **overrides: Any) -> PPO:
     """SB3 ``PPO("MlpPolicy")`` on CPU, silent, whose policy and value networks both have the hidden
-    layers ``config.net_arch`` and whose Gaussian policy starts at ``config.log_std_init``.
+    layers ``config.net_arch`` and whose Gaussian policy starts at ``config.log_std_init``; a config with
+    ``activation`` and ``ortho_init`` (the student's) sets those too, else SB3's defaults (Tanh, orthogonal).
 
     :param config: the agent's config (:class:`rtw.runs.config.StudentConfig` or
         :class:`rtw.method.teacher_config.TeacherConfig`): its :data:`PPO_FIELDS` are passed to PPO.
@@ -27,6 +29,10 @@ def make_ppo(env: VecEnv, config: Any, *, seed: int, **overrides: Any) -> PPO:
         "net_arch": {"pi": list(config.net_arch), "vf": list(config.net_arch)},
         "log_std_init": config.log_std_init,
     }
+    if getattr(config, "activation", "tanh") != "tanh":  # SB3's defaults are left unsaid: old runs' zips unchanged
+        policy_kwargs["activation_fn"] = {"relu": nn.ReLU}[config.activation]
+    if not getattr(config, "ortho_init", True):
+        policy_kwargs["ortho_init"] = False
     return PPO("MlpPolicy", env, policy_kwargs=policy_kwargs, seed=seed, device="cpu", verbose=0, **hyperparameters)
 
 

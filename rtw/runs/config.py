@@ -22,6 +22,10 @@ separating "adaptive weights" from "auxiliary terms at half scale"); primary_onl
 weights 0 (the sparse primary reward alone, a control for whether shaping helps at all)."""
 
 
+ACTIVATIONS = ("tanh", "relu")
+"""The hidden layers' activations a student may take (:attr:`StudentConfig.activation`)."""
+
+
 @dataclass
 class StudentConfig:
     """The student's PPO (Table I, "Student"). ``n_steps`` is SB3's rollout length per env."""
@@ -52,6 +56,10 @@ class StudentConfig:
     """Gradient clipping."""
     log_std_init: float = 0.0
     """Initial log std of the Gaussian policy."""
+    activation: str = "tanh"
+    """Hidden layers' activation, ``"tanh"`` (SB3's default) or ``"relu"``."""
+    ortho_init: bool = True
+    """Orthogonal initialisation of the networks (SB3's default)."""
     normalize_reward: bool = False
     """Wrap the shaped reward in ``VecNormalize(norm_reward=True)`` (for +1000 goal bonuses)."""
     normalize_obs: bool = False
@@ -75,6 +83,8 @@ class StudentConfig:
                 f"student batch_size {self.batch_size} exceeds the rollout size "
                 f"n_steps * n_envs = {self.n_steps * self.n_envs}"
             )
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"student activation must be one of {ACTIVATIONS}, got {self.activation!r}")
         if self.vec not in ("dummy", "subproc"):
             raise ValueError(f"student vec must be 'dummy' or 'subproc', got {self.vec!r}")
         if not self.clip_reward > 0:
