@@ -257,7 +257,7 @@ def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, 
     from types import SimpleNamespace
 
     from rtw.analysis.results import mean_ci
-    from rtw.report import walker
+    from rtw.report import gym_benchmarks as gb
 
     out, data = trained
     sources = {  # two different runs as RTW's two seeds, so that the spread is not 0
@@ -269,10 +269,11 @@ def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, 
     for (profile, method, seed), src in sources.items():
         shutil.copytree(src, Job("walker", method, seed).folder(tmp_path, profile))
     # the wrong expert's study is shown once the declared rule has chosen it
-    assert [rs.profile for rs, _ in walker.walker_sets(tmp_path)] == ["walker"]
+    bench = gb.BENCHMARKS["walker"]
+    assert [rs.profile for rs, _ in gb.result_sets(tmp_path, bench)] == ["walker"]
     chosen = [SimpleNamespace(task="walker", profile="misspecified/walker_wrong")]
-    monkeypatch.setattr(walker, "chosen_studies", lambda root: chosen)
-    table = walker.walker_table(walker.walker_sets(tmp_path))
+    monkeypatch.setattr(gb, "chosen_studies", lambda root: chosen)
+    table = gb.benchmark_table(gb.result_sets(tmp_path, bench), "walker")
     runs = [results.read_json(sources[("walker", "rtw", s)] / "eval.json")["summary"] for s in (0, 1)]
     for metric in ("primary_return", "env_return", "distance_m"):
         row = table[(table["profile"] == "walker") & (table["method"] == "rtw") & (table["metric"] == metric)].iloc[0]
@@ -280,10 +281,31 @@ def test_the_walker_table_scores_each_method_over_seeds_beside_rl_zoo3(trained, 
         assert row["n_seeds"] == 2 and row["seeds"] == "0 1"
         assert row["mean"] == pytest.approx(np.mean(vals)) and row["std"] == pytest.approx(np.std(vals, ddof=1))
         assert (row["mean_ci_low"], row["mean_ci_high"]) == pytest.approx(mean_ci(vals))
-    shown = walker.walker_display(table)
+    shown = gb.benchmark_display(table, bench)
     assert list(shown["Method"]) == ["ER", "RTW", "wrong expert: ER", "PPO, rl-zoo3 (Walker2d-v3, one agent)"]
-    assert f"{walker.RL_ZOO_PPO['env_return']:.0f} ± {walker.RL_ZOO_PPO['env_return_std']:.0f}" in shown.iloc[-1, 3]
+    assert "3479 ± 822 (over 171 episodes)" in shown.iloc[-1, 3]
     figs = tmp_path / "figs"
     figs.mkdir()
-    assert {"walker.md", "walker.csv", "fig4_walker.png"} <= {p.name for p in walker.write_walker(tmp_path, figs)}
-    assert walker.write_walker(tmp_path / "empty", tmp_path) == []
+    assert {"walker.md", "walker.csv", "fig4_walker.png"} <= {p.name for p in gb.write_benchmark(tmp_path, figs, bench)}
+    assert gb.write_benchmark(tmp_path / "empty", tmp_path, bench) == []
+
+
+def test_every_gym_task_has_a_report_and_halfcheetahs_runs_get_their_own_table(trained, tmp_path):
+    import shutil
+
+    from rtw.report import gym_benchmarks as gb
+
+    assert set(gb.BENCHMARKS) == set(GYM_TASKS)
+    _, data = trained
+    for seed, method in enumerate(("er", "primary_only")):  # two runs as ER's two seeds
+        shutil.copytree(
+            Job("halfcheetah", method, 0).folder(data, "gym_smoke"),
+            Job("halfcheetah", "er", seed).folder(tmp_path, "halfcheetah"),
+        )
+    (tmp_path / "figs").mkdir()
+    written = {p.name for p in gb.write_benchmarks(tmp_path, tmp_path / "figs")}
+    assert {"halfcheetah.md", "fig4_halfcheetah.png"} <= written and not any(n.startswith("walker") for n in written)
+    text = (tmp_path / "figs" / "halfcheetah.md").read_text()
+    assert "| ER | 0 1 |" in text
+    assert "| PPO, rl-zoo3 (HalfCheetah-v3, one agent) | – | – | 5819 ± 664 (over 150 episodes) |" in text
+    assert "`rtw/profiles/halfcheetah.toml`: rl-zoo3's tuned PPO for HalfCheetah at its 1 M steps" in text

@@ -18,6 +18,7 @@ from rtw.analysis import results
 from rtw.report import beyond, landscape, misspecified, tables
 from rtw.report.claims import claims, proxy_claims, smoke_verdicts
 from rtw.report.format import fmt_ci, markdown_table, write_table
+from rtw.report.gym_benchmarks import write_benchmarks
 from rtw.report.offroad import PAPER_PROFILE, write_offroad_tables
 from rtw.report.paper import METHOD_LABELS, THRESHOLDS
 from rtw.report.plots import plot_learning_curves, plot_weight_evolution, save_figure
@@ -25,7 +26,6 @@ from rtw.report.readmes import figures_readme, update_report
 from rtw.report.resultset import ResultSet, bootstrap_footer, folders_label, load, proxy_friction_note
 from rtw.report.teacher_signal import STEM as SIGNAL_STEM
 from rtw.report.teacher_signal import compact_display, write_teacher_signal
-from rtw.report.walker import write_walker
 
 
 @dataclass
@@ -238,9 +238,10 @@ def misspecified_expert(r: Report) -> None:
         r.written += save_figure(fig, r.out, study.stem, label)
 
 
-def walker(r: Report) -> None:
-    """Walker2d-v5 (beyond the paper): every method's returns beside rl-zoo3's PPO, and RTW's weights."""
-    r.written += write_walker(r.data_dir, r.out)
+def gym_benchmarks(r: Report) -> None:
+    """Walker2d-v5, HalfCheetah-v5 (beyond the paper): every method's returns beside rl-zoo3's PPO, and RTW's
+    weights."""
+    r.written += write_benchmarks(r.data_dir, r.out)
 
 
 def fig3_learning_curves(r: Report) -> None:
@@ -327,7 +328,7 @@ STEPS: list[Callable[[Report], None]] = [
     offroad_tables,
     weight_landscape,
     misspecified_expert,
-    walker,
+    gym_benchmarks,
     fig3_learning_curves,
     fig4_weight_evolution,
     offroad_paper_figures,

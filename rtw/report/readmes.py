@@ -43,6 +43,8 @@ ARTEFACTS = {
     "wrong_expert_walker": "Walker2d, the wrong expert the declared rule chose: ER, RTW, w = 0.5 vs correct terms",
     "walker": "Walker2d-v5: every method's held-out env and forward returns and distance, beside rl-zoo3's PPO",
     "fig4_walker": "Walker2d-v5: the weights RTW chose over training (control cost, survive), correct and wrong terms",
+    "halfcheetah": "HalfCheetah-v5: every method's held-out env and forward returns and distance, beside rl-zoo3's PPO",
+    "fig4_halfcheetah": "HalfCheetah-v5: the weights RTW chose over training (control cost), correct and wrong terms",
     "weight_landscape": "Navigation: every fixed weighting of the 2^3 factorial, its effects, RTW's final weights",
     "teacher_signal": "The teacher's signal: one decision's effect on success, its reward's noise, transitions needed",
     "teacher_signal_offroad_paper": "The same power analysis for the off-road task as the paper specifies it",
