@@ -70,10 +70,10 @@ def test_every_declared_candidate_changes_its_one_term_by_its_multiple(task: str
     its label states, ER only, on the study's seeds."""
     study = STUDIES[task]
     base = load_profile(study.correct).run_config(task, "er", 0)
-    if task == "walker":
+    if task != "nav":
         from rtw.envs.gym_tasks import GYM_TASKS
 
-        defaults = GYM_TASKS["walker"].defaults()
+        defaults = GYM_TASKS[task].defaults()
     for profile, change, term in study.candidates:
         prof = load_profile(profile)
         assert prof.methods == ["er"] and tuple(prof.seeds) == study.seeds and prof.tasks == [task]

@@ -17,7 +17,7 @@ The thresholds are compared with a tolerance of :data:`TOLERANCE`, so that a rat
 two means of rates (0.7500000000000001 in floating point) counts as 0.75.
 
 The score is the task's primary measure: held-out success for navigation, the forward term's return per
-episode (``primary_return``) for a Gymnasium walker.
+episode (``primary_return``) for a Gymnasium task (Walker2d, HalfCheetah).
 
 The chosen expert then gets a study of its own (``rtw/profiles/<study>.toml``, written once the rule has
 chosen; :func:`rtw.sweep.wrong_expert.check_study_profile` holds it to the declaration): ER, RTW and w = 0.5
@@ -103,6 +103,18 @@ STUDIES: dict[str, WrongExpertStudy] = {
             Candidate("calibration/walker_wrong_survive30", "survive reward x30", "survive"),
         ),
         study="misspecified/walker_wrong",
+    ),
+    # declared 2026-12-24, before any HalfCheetah run (its correct expert's ER included)
+    "halfcheetah": WrongExpertStudy(
+        "halfcheetah",
+        "primary_return",
+        "halfcheetah",
+        (
+            Candidate("calibration/halfcheetah_wrong_ctrl10", "control cost x10", "ctrl"),
+            Candidate("calibration/halfcheetah_wrong_ctrl30", "control cost x30", "ctrl"),
+            Candidate("calibration/halfcheetah_wrong_ctrl100", "control cost x100", "ctrl"),
+        ),
+        study="misspecified/halfcheetah_wrong",
     ),
 }
 """The candidates declared before any of them ran (docs/decisions.md)."""

@@ -47,7 +47,7 @@ class Comparison:
     metric: str = "success_rate"
 
 
-WRONG_EXPERT_LABELS = {"walker": "Walker2d"}
+WRONG_EXPERT_LABELS = {"walker": "Walker2d", "halfcheetah": "HalfCheetah"}
 """A wrong-expert study's task as its verdict rows name it (else the task's name)."""
 SIGNAL = Side("ablations/nav_rtw_signal", "rtw", "RTW, centred weights (fixed bootstrap)")
 OFFROAD_SIGNAL = Side("ablations/offroad_rtw_signal", "rtw", "RTW, centred weights")
@@ -83,12 +83,15 @@ COMPARISONS: tuple[Comparison, ...] = (
             Side("offroad_paper", "rtw", "RTW, paper's teacher (fixed bootstrap)"),
         )
     ),
-    Comparison(
-        "Walker2d-v5, the env's own terms",
-        "walker",
-        Side("walker", "rtw", "RTW"),
-        Side("walker", "er", "ER"),
-        metric="primary_return",
+    *(
+        Comparison(
+            f"{name}, the env's own terms",
+            task,
+            Side(task, "rtw", "RTW"),
+            Side(task, "er", "ER"),
+            metric="primary_return",
+        )
+        for task, name in (("walker", "Walker2d-v5"), ("halfcheetah", "HalfCheetah-v5"))
     ),
     *(
         Comparison(
