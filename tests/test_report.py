@@ -122,6 +122,19 @@ def test_every_artefact_exists_and_is_not_empty(made: tuple[Path, Path, list[Pat
     assert (out / "fig4_weight_evolution.pdf").read_bytes()[:4] == b"%PDF"
 
 
+def test_every_task_study_file_has_a_line_in_the_figures_readme() -> None:
+    """figures/README.md lists only the stems of ``ARTEFACTS``: each Gymnasium task's table and weights
+    figure, and each declared wrong-expert study's table, must be there before its runs write them."""
+    from rtw.analysis.wrong_expert import STUDIES
+    from rtw.report.gym_benchmarks import BENCHMARKS
+    from rtw.report.readmes import ARTEFACTS
+
+    stems = {f"wrong_expert_{task}" for task in STUDIES} | {
+        s for b in BENCHMARKS.values() for s in (b.stem, f"fig4_{b.stem}")
+    }
+    assert stems <= set(ARTEFACTS), stems - set(ARTEFACTS)
+
+
 def test_make_all_twice_gives_the_same_bytes(made: tuple[Path, Path, list[Path]], tmp_path: Path) -> None:
     """``make figures`` on a clean tree leaves it clean, so every artefact (tables, README,
     PNG and PDF) depends on the data only: no run time, date, software version or absolute path."""

@@ -150,9 +150,11 @@ def test_the_halfcheetah_profile_builds_rl_zoo3s_ppo(tmp_path):
     assert [type(m) for m in layers] == [torch.nn.Linear, torch.nn.ReLU, torch.nn.Linear, torch.nn.ReLU]
     assert [m.out_features for m in layers[::2]] == [256, 256]
     assert torch.allclose(policy.log_std, torch.full_like(policy.log_std, -2.0))
-    assert not policy.ortho_init
     tanh = make_ppo(env, load_profile("walker").run_config("walker", "er", 0).student, seed=0).policy
-    assert tanh.ortho_init and isinstance(list(tanh.mlp_extractor.policy_net)[1], torch.nn.Tanh)
+    assert isinstance(list(tanh.mlp_extractor.policy_net)[1], torch.nn.Tanh)
+    # SB3's orthogonal init gives the action layer gain 0.01 (weights' std ~0.01 / sqrt(width)); torch's own
+    # init ~1 / sqrt(3 width): ~0.036 for 256 inputs
+    assert policy.action_net.weight.std() > 0.02 and tanh.action_net.weight.std() < 0.005
     with pytest.raises(ValueError, match="activation must be one of"):
         StudentConfig(activation="gelu")
 

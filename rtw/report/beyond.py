@@ -228,8 +228,9 @@ MEASURES = {"success_rate": "held-out success", "primary_return": "forward retur
 
 NOTE = (
     "Studies this project added (issues 22, 25, 26; `docs/decisions.md`), each A minus B on the seeds both "
-    "sides have, by the task's primary measure (held-out success; on Walker2d the forward term's return per "
-    "episode), 95 % Welch-t CI over those seeds (the two sides independent). Verdict: *better* / *worse* when "
+    "sides have, by the task's primary measure (held-out success; on a Gymnasium task, Walker2d or "
+    "HalfCheetah, the forward term's return per episode), 95 % Welch-t CI over those seeds (the two sides "
+    "independent). Verdict: *better* / *worse* when "
     f"the CI excludes 0, else *no difference detected*, given {MIN_SEEDS} common seeds at least (else *too few "
     "seeds*); *not run yet* while a side has no finished run (`rtw.report.beyond`).\n\n"
 )

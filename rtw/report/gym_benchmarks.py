@@ -3,9 +3,9 @@ held-out returns, distance and time-limit share beside rl-zoo3's published PPO s
 ``figures/fig4_<task>.*``: the weights RTW chose over training, with the correct terms and with the wrong
 expert.
 
-A task's result sets are ``data/<task>`` (the profile named after it: ER, RTW, RR, primary-only on the env's
-own terms) and, once the declared rule has chosen its wrong expert
-(:func:`rtw.report.misspecified.chosen_studies`), that study (ER, RTW and w = 0.5 on the mis-weighted terms).
+A task's result sets are ``data/<task>`` (the profile named after it, on the env's own terms) and, once the
+declared rule has chosen its wrong expert (:func:`rtw.report.misspecified.chosen_studies`), that study (ER,
+RTW and w = 0.5 on the mis-weighted terms).
 Every task of :data:`rtw.envs.gym_tasks.GYM_TASKS` has an entry in :data:`BENCHMARKS`.
 """
 
@@ -24,6 +24,7 @@ from rtw.report.paper import GYM_METRICS, METHOD_LABELS, METHOD_ORDER
 from rtw.report.plots import plot_weight_evolution, save_figure
 from rtw.report.resultset import ResultSet, load
 from rtw.report.tables import table2
+from rtw.sweep.profiles import load_profile
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ class Benchmark:
     ``<task>.*`` and ``fig4_<task>.*``.
 
     :param name: the env in titles (``"Walker2d-v5"``).
-    :param terms: the auxiliary terms in words, for the note.
+    :param terms: the auxiliary terms in words, for the note (``"<terms> the auxiliary terms RTW weights"``).
     :param limit: what reaching the time limit means on this task, for the note.
     :param published: rl-zoo3's score, the table's last row.
     """
@@ -67,10 +68,11 @@ class Benchmark:
     def note(self) -> str:
         """The note under the table."""
         z = self.published
+        primary_only = ", primary-only w = 0" if "primary_only" in load_profile(self.profile).methods else ""
         return (
-            f"{self.name} (Gymnasium MuJoCo), beyond the paper: the forward term is the primary reward, {self.terms} "
-            "the auxiliary terms RTW weights; ER takes the env's own weights (w = 1), "
-            f"primary-only w = 0 (`rtw/profiles/{self.profile}.toml`: rl-zoo3's tuned PPO for {z.env.split('-')[0]} "
+            f"{self.name} (Gymnasium MuJoCo), beyond the paper: the forward term is the primary reward, {self.terms}; "
+            f"ER takes the env's own weights (w = 1){primary_only} "
+            f"(`rtw/profiles/{self.profile}.toml`: rl-zoo3's tuned PPO for {z.env.split('-')[0]} "
             f"at its {z.timesteps / 1e6:g} M steps). "
             "Each run is scored on held-out episodes by its deterministic policy: the forward term's return, the env "
             "return with the env's own weights (what rl-zoo3 reports), the distance travelled and the share of "
@@ -82,29 +84,21 @@ class Benchmark:
 
 
 ZOO = "DLR-RM/rl-baselines3-zoo"
+"""Where rl-zoo3's published scores are (its ``benchmark.md``)."""
 BENCHMARKS: dict[str, Benchmark] = {
     "walker": Benchmark(
         "walker",
         "Walker2d-v5",
-        "control cost and survive bonus",
+        "control cost and survive bonus the auxiliary terms RTW weights",
         "the others fall",
-        PublishedScore(
-            3478.798, 821.708, "Walker2d-v3", 1_000_000, 171, "DLR-RM/rl-baselines3-zoo, benchmark.md (commit 0088472)"
-        ),
+        PublishedScore(3478.798, 821.708, "Walker2d-v3", 1_000_000, 171, f"{ZOO}, benchmark.md (commit 0088472)"),
     ),
     "halfcheetah": Benchmark(
         "halfcheetah",
         "HalfCheetah-v5",
-        "the control cost",
+        "the control cost the one auxiliary term RTW weights",
         "the cheetah cannot fall: all do",
-        PublishedScore(
-            5819.099,
-            663.530,
-            "HalfCheetah-v3",
-            1_000_000,
-            150,
-            "DLR-RM/rl-baselines3-zoo, benchmark.md (commit 22e3ff2)",
-        ),
+        PublishedScore(5819.099, 663.530, "HalfCheetah-v3", 1_000_000, 150, f"{ZOO}, benchmark.md (commit 22e3ff2)"),
     ),
 }
 """Task -> its report; rl-zoo3 publishes v3 scores, not v5, and no per-term returns or distance."""

@@ -7,7 +7,7 @@ Two kinds of study, one table and one figure each:
   nav_misspecified.toml``: safety per safe second at 10x) beside the shown profile's ER and RTW.
 - **The wrong expert chosen by the declared rule** (:mod:`rtw.analysis.wrong_expert`; one per task once it has
   chosen, :func:`chosen_studies`): ``data/<study>/<task>/{er,rtw,half}/`` beside the correct expert's ER and
-  RTW, by the task's primary measure (held-out success, or the forward term's return for a walker).
+  RTW, by the task's primary measure (held-out success, or the forward term's return for a Gymnasium task).
 
 Each table: the final measure with its 95 % CI over seeds, and on the wrong expert's RTW row RTW minus ER
 on the seeds both have; each figure: RTW's weight on the wrong term over training, and below it the
@@ -245,7 +245,7 @@ WRONG_EXPERT_NOTE = (
     f"`rtw.analysis.wrong_expert`): it hurts if the ratio is at most {wrong_expert.HURT_MAX:g}, leaves ER "
     f"learning if at least {wrong_expert.LEARN_MIN:g}; of those doing both the lowest ratio is chosen, once "
     "every candidate and the correct expert have every declared seed. Score: held-out success (nav), the "
-    "forward term's return per episode (walker). The correct expert's ER runs are the result set's own "
+    "forward term's return per episode (Walker2d, HalfCheetah). The correct expert's ER runs are the result set's own "
     "(their commits may be older than the candidates').\n\n"
 )
 

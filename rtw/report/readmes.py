@@ -41,6 +41,9 @@ ARTEFACTS = {
     "misspecified_expert": "Navigation with a mis-specified safety term: ER vs RTW, and RTW's weight on the term",
     "wrong_expert_nav": "Navigation, the wrong expert the declared rule chose: ER, RTW, w = 0.5 vs correct terms",
     "wrong_expert_walker": "Walker2d, the wrong expert the declared rule chose: ER, RTW, w = 0.5 vs correct terms",
+    "wrong_expert_halfcheetah": (
+        "HalfCheetah, the wrong expert the declared rule chose: ER, RTW, w = 0.5 vs correct terms"
+    ),
     "walker": "Walker2d-v5: every method's held-out env and forward returns and distance, beside rl-zoo3's PPO",
     "fig4_walker": "Walker2d-v5: the weights RTW chose over training (control cost, survive), correct and wrong terms",
     "halfcheetah": "HalfCheetah-v5: every method's held-out env and forward returns and distance, beside rl-zoo3's PPO",
