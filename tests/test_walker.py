@@ -155,6 +155,10 @@ def test_the_halfcheetah_profile_builds_rl_zoo3s_ppo(tmp_path):
     # SB3's orthogonal init gives the action layer gain 0.01 (weights' std ~0.01 / sqrt(width)); torch's own
     # init ~1 / sqrt(3 width): ~0.036 for 256 inputs
     assert policy.action_net.weight.std() > 0.02 and tanh.action_net.weight.std() < 0.005
+    from rtw.method.ppo import ACTIVATION_FNS
+    from rtw.runs.config import ACTIVATIONS
+
+    assert set(ACTIVATION_FNS) == set(ACTIVATIONS)
     with pytest.raises(ValueError, match="activation must be one of"):
         StudentConfig(activation="gelu")
 

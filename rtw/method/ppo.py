@@ -11,10 +11,10 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
-from rtw.runs.config import ACTIVATIONS
-
 PPO_FIELDS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef")
 """PPO's own arguments that both agents' configs hold under these names."""
+ACTIVATION_FNS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+"""A student's ``activation`` (:data:`rtw.runs.config.ACTIVATIONS`) -> its torch class."""
 
 
 def make_ppo(env: VecEnv, config: Any, *, seed: int, **overrides: Any) -> PPO:
@@ -32,7 +32,7 @@ def make_ppo(env: VecEnv, config: Any, *, seed: int, **overrides: Any) -> PPO:
         "log_std_init": config.log_std_init,
     }
     if getattr(config, "activation", "tanh") != "tanh":  # SB3's defaults are left unsaid: old runs' zips unchanged
-        policy_kwargs["activation_fn"] = getattr(nn, ACTIVATIONS[config.activation])
+        policy_kwargs["activation_fn"] = ACTIVATION_FNS[config.activation]
     if not getattr(config, "ortho_init", True):
         policy_kwargs["ortho_init"] = False
     return PPO("MlpPolicy", env, policy_kwargs=policy_kwargs, seed=seed, device="cpu", verbose=0, **hyperparameters)

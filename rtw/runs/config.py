@@ -22,9 +22,9 @@ separating "adaptive weights" from "auxiliary terms at half scale"); primary_onl
 weights 0 (the sparse primary reward alone, a control for whether shaping helps at all)."""
 
 
-ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU"}
-"""The hidden layers' activations a student may take (:attr:`StudentConfig.activation`) -> its ``torch.nn``
-class name (config.py imports no torch)."""
+ACTIVATIONS = ("tanh", "relu")
+"""The hidden layers' activations a student may take (:attr:`StudentConfig.activation`; their torch classes
+are :data:`rtw.method.ppo.ACTIVATION_FNS`: config.py imports no torch)."""
 
 
 @dataclass
@@ -85,7 +85,7 @@ class StudentConfig:
                 f"n_steps * n_envs = {self.n_steps * self.n_envs}"
             )
         if self.activation not in ACTIVATIONS:
-            raise ValueError(f"student activation must be one of {tuple(ACTIVATIONS)}, got {self.activation!r}")
+            raise ValueError(f"student activation must be one of {ACTIVATIONS}, got {self.activation!r}")
         if self.vec not in ("dummy", "subproc"):
             raise ValueError(f"student vec must be 'dummy' or 'subproc', got {self.vec!r}")
         if not self.clip_reward > 0:
