@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from rtw.analysis import results, wrong_expert
+from rtw.envs import GYM_TASKS
 
 BEYOND_VERDICTS = ("better", "worse", "no difference detected", "too few seeds", "no common seeds yet", "not run yet")
 MIN_SEEDS = 3
@@ -47,7 +48,7 @@ class Comparison:
     metric: str = "success_rate"
 
 
-WRONG_EXPERT_LABELS = {"walker": "Walker2d", "halfcheetah": "HalfCheetah"}
+WRONG_EXPERT_LABELS = {task: g.gym_id.split("-")[0] for task, g in GYM_TASKS.items()}
 """A wrong-expert study's task as its verdict rows name it (else the task's name)."""
 SIGNAL = Side("ablations/nav_rtw_signal", "rtw", "RTW, centred weights (fixed bootstrap)")
 OFFROAD_SIGNAL = Side("ablations/offroad_rtw_signal", "rtw", "RTW, centred weights")
@@ -85,13 +86,13 @@ COMPARISONS: tuple[Comparison, ...] = (
     ),
     *(
         Comparison(
-            f"{name}, the env's own terms",
+            f"{g.gym_id}, the env's own terms",
             task,
             Side(task, "rtw", "RTW"),
             Side(task, "er", "ER"),
             metric="primary_return",
         )
-        for task, name in (("walker", "Walker2d-v5"), ("halfcheetah", "HalfCheetah-v5"))
+        for task, g in GYM_TASKS.items()
     ),
     *(
         Comparison(

@@ -18,7 +18,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 
-from rtw.report.format import fmt, fmt_interval, write_table
+from rtw.envs import GYM_TASKS
+from rtw.report.format import fmt, fmt_interval, fmt_pm, write_table
 from rtw.report.misspecified import chosen_studies
 from rtw.report.paper import GYM_METRICS, METHOD_LABELS, METHOD_ORDER
 from rtw.report.plots import plot_weight_evolution, save_figure
@@ -45,17 +46,20 @@ class Benchmark:
     """One Gymnasium task's report: its runs are ``data/<task>/<task>/...`` (profile ``<task>``), its files
     ``<task>.*`` and ``fig4_<task>.*``.
 
-    :param name: the env in titles (``"Walker2d-v5"``).
     :param terms: the auxiliary terms in words, for the note (``"<terms> the auxiliary terms RTW weights"``).
     :param limit: what reaching the time limit means on this task, for the note.
     :param published: rl-zoo3's score, the table's last row.
     """
 
     task: str
-    name: str
     terms: str
     limit: str
     published: PublishedScore
+
+    @property
+    def name(self) -> str:
+        """The env in titles: its Gymnasium id (``"Walker2d-v5"``)."""
+        return GYM_TASKS[self.task].gym_id
 
     @property
     def profile(self) -> str:
@@ -88,14 +92,12 @@ ZOO = "DLR-RM/rl-baselines3-zoo"
 BENCHMARKS: dict[str, Benchmark] = {
     "walker": Benchmark(
         "walker",
-        "Walker2d-v5",
         "control cost and survive bonus the auxiliary terms RTW weights",
         "the others fall",
         PublishedScore(3478.798, 821.708, "Walker2d-v3", 1_000_000, 171, f"{ZOO}, benchmark.md (commit 0088472)"),
     ),
     "halfcheetah": Benchmark(
         "halfcheetah",
-        "HalfCheetah-v5",
         "the control cost the one auxiliary term RTW weights",
         "the cheetah cannot fall: all do",
         PublishedScore(5819.099, 663.530, "HalfCheetah-v3", 1_000_000, 150, f"{ZOO}, benchmark.md (commit 22e3ff2)"),
@@ -134,7 +136,7 @@ def _cell(r: pd.Series, metric: str) -> str:
     if not np.isfinite(r["std"]):
         return f"{fmt(r['mean'], digits)} (1 seed)"
     ci = fmt_interval(r["mean_ci_low"], r["mean_ci_high"], digits)
-    return f"{fmt(r['mean'], digits)} ± {fmt(r['std'], digits)} {ci}"
+    return f"{fmt_pm(r['mean'], r['std'], digits=digits)} {ci}"
 
 
 def benchmark_display(table: pd.DataFrame, bench: Benchmark) -> pd.DataFrame:
