@@ -81,3 +81,13 @@ def test_provenance_names_rtw_s_own_commit_only(wheel, tmp_path):
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
     if head:  # rtw run from its own checkout (this one): its commit
         assert provenance(RunConfig())["git_commit"] == head
+
+
+def test_provenance_names_the_cpu_its_minutes_were_measured_on():
+    from rtw.runs.config import RunConfig
+    from rtw.runs.files import cpu_model, provenance
+
+    machine = provenance(RunConfig())["machine"]
+    assert machine["cpu"] == cpu_model() and isinstance(machine["cpu"], str)
+    if Path("/proc/cpuinfo").exists():
+        assert machine["cpu"], "a Linux machine names its CPU in /proc/cpuinfo"

@@ -130,6 +130,18 @@ def portable_argv(argv: list[str]) -> list[str]:
     return [f"<path>/{Path(a).name}" if os.path.isabs(a) else a for a in argv]
 
 
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else :func:`platform.processor`), "" when unknown:
+    the machine a run's minutes were measured on."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
 def provenance(cfg: RunConfig) -> dict[str, Any]:
     """rtw's version, its git commit (when rtw runs from a git checkout of itself), package versions,
     machine and command line of this run."""
@@ -160,7 +172,7 @@ def provenance(cfg: RunConfig) -> dict[str, Any]:
         "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")) if checkout else None,
         "versions": versions,
         "python": sys.version.split()[0],
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "cpu": cpu_model()},
         "seed": cfg.seed,
         "argv": portable_argv(sys.argv),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
