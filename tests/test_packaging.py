@@ -89,5 +89,6 @@ def test_provenance_names_the_cpu_its_minutes_were_measured_on():
 
     machine = provenance(RunConfig())["machine"]
     assert machine["cpu"] == cpu_model() and isinstance(machine["cpu"], str)
-    if Path("/proc/cpuinfo").exists():
-        assert machine["cpu"], "a Linux machine names its CPU in /proc/cpuinfo"
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists() and "model name" in cpuinfo.read_text():  # x86 Linux; ARM's cpuinfo names no model
+        assert machine["cpu"], "a Linux machine that names its CPU in /proc/cpuinfo"
