@@ -113,6 +113,10 @@ STUDIES: dict[str, WrongExpertStudy] = {
             Candidate("calibration/halfcheetah_wrong_ctrl10", "control cost x10", "ctrl"),
             Candidate("calibration/halfcheetah_wrong_ctrl30", "control cost x30", "ctrl"),
             Candidate("calibration/halfcheetah_wrong_ctrl100", "control cost x100", "ctrl"),
+            # the second round, declared 2026-12-25 before the first round's last runs finished (x100 seeds 0-1)
+            Candidate("calibration/halfcheetah_wrong_ctrl40", "control cost x40", "ctrl"),
+            Candidate("calibration/halfcheetah_wrong_ctrl55", "control cost x55", "ctrl"),
+            Candidate("calibration/halfcheetah_wrong_ctrl75", "control cost x75", "ctrl"),
         ),
         study="misspecified/halfcheetah_wrong",
     ),
