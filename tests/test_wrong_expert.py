@@ -54,6 +54,12 @@ def test_nothing_is_chosen_from_a_partial_or_failed_probe(tmp_path: Path) -> Non
     table = choose_wrong_expert(tmp_path, _study("partial", "unrun")).set_index("profile")
     assert table.loc["partial", "status"] == "seeds missing: 1" and table.loc["unrun", "status"] == "not run yet"
     assert not table["chosen"].any() and table["ratio"].isna().all()
+    (tmp_path / "_inflight" / "unrun" / "nav" / "er" / "seed1").mkdir(parents=True)  # a run parked by rtw park
+    (tmp_path / "_inflight" / "partial" / "nav" / "er" / "seed1").mkdir(parents=True)
+    table = choose_wrong_expert(tmp_path, _study("partial", "unrun")).set_index("profile")
+    assert table.loc["unrun", "status"] == "parked in training: seeds 1"
+    assert table.loc["partial", "status"] == "seeds missing: 1; parked in training: seeds 1"
+    assert not table["chosen"].any()
     _er(tmp_path, "partial", {1: 0.5})
     _er(tmp_path, "unrun", {0: 0.79, 1: 0.79})  # now complete: partial (0.625) qualifies, unrun does not hurt
     assert list(choose_wrong_expert(tmp_path, _study("partial", "unrun")).query("chosen")["profile"]) == ["partial"]

@@ -124,13 +124,14 @@ STUDIES: dict[str, WrongExpertStudy] = {
 """The candidates declared before any of them ran (docs/decisions.md)."""
 
 
-def _status(wrong: pd.Series, correct: pd.Series, seeds: tuple[int, ...]) -> str:
+def _status(wrong: pd.Series, correct: pd.Series, seeds: tuple[int, ...], parked: list[int]) -> str:
     missing_wrong = [k for k in seeds if k not in wrong.index]
     missing_correct = [k for k in seeds if k not in correct.index]
+    in_training = "parked in training: seeds " + " ".join(map(str, parked)) if parked else ""
     if len(missing_wrong) == len(seeds):
-        return "not run yet"
+        return in_training or "not run yet"
     if missing_wrong:
-        return "seeds missing: " + " ".join(map(str, missing_wrong))
+        return "; ".join(filter(None, ("seeds missing: " + " ".join(map(str, missing_wrong)), in_training)))
     if missing_correct:
         return "correct expert's ER missing seeds: " + " ".join(map(str, missing_correct))
     if not correct.loc[list(seeds)].mean() > 0:
@@ -147,7 +148,9 @@ def choose_wrong_expert(data_dir: str | Path, study: WrongExpertStudy) -> pd.Dat
     rows = []
     for profile, change, _ in study.candidates:
         wrong = scores_by_seed(root, profile, study.task, "er", study.metric)
-        status = _status(wrong, correct, study.seeds)
+        inflight = root / "_inflight" / profile / study.task / "er"  # runs parked between sessions (rtw park)
+        parked = [k for k in study.seeds if k not in wrong.index and (inflight / f"seed{k}").is_dir()]
+        status = _status(wrong, correct, study.seeds, parked)
         ok = status == "ok"
         w = float(wrong.loc[list(study.seeds)].mean()) if ok else np.nan
         c = float(correct.loc[list(study.seeds)].mean()) if ok else np.nan
