@@ -7,6 +7,7 @@ import pytest
 
 from rtw.analysis.wrong_expert import STUDIES, Candidate, WrongExpertStudy, choose_wrong_expert, chosen_candidate
 from rtw.envs import reward_spec
+from rtw.report.misspecified import parked_er_seeds
 from rtw.sweep.profiles import PROFILE_DIR, Profile, load_profile
 from rtw.sweep.wrong_expert import check_declared, check_study_profile
 
@@ -54,9 +55,11 @@ def test_nothing_is_chosen_from_a_partial_or_failed_probe(tmp_path: Path) -> Non
     table = choose_wrong_expert(tmp_path, _study("partial", "unrun")).set_index("profile")
     assert table.loc["partial", "status"] == "seeds missing: 1" and table.loc["unrun", "status"] == "not run yet"
     assert not table["chosen"].any() and table["ratio"].isna().all()
-    (tmp_path / "_inflight" / "unrun" / "nav" / "er" / "seed1").mkdir(parents=True)  # a run parked by rtw park
-    (tmp_path / "_inflight" / "partial" / "nav" / "er" / "seed1").mkdir(parents=True)
-    table = choose_wrong_expert(tmp_path, _study("partial", "unrun")).set_index("profile")
+    for profile in ("unrun", "partial"):  # a run parked by rtw park: its checkpoint in data/_inflight
+        (tmp_path / "_inflight" / profile / "nav" / "er" / "seed1").mkdir(parents=True)
+        (tmp_path / "_inflight" / profile / "nav" / "er" / "seed1" / "checkpoint.pt").write_bytes(b"")
+    study = _study("partial", "unrun")
+    table = choose_wrong_expert(tmp_path, study, parked_er_seeds(tmp_path, study)).set_index("profile")
     assert table.loc["unrun", "status"] == "parked in training: seeds 1"
     assert table.loc["partial", "status"] == "seeds missing: 1; parked in training: seeds 1"
     assert not table["chosen"].any()

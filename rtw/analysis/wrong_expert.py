@@ -26,6 +26,7 @@ chosen; :func:`rtw.sweep.wrong_expert.check_study_profile` holds it to the decla
 
 from __future__ import annotations
 
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -139,18 +140,21 @@ def _status(wrong: pd.Series, correct: pd.Series, seeds: tuple[int, ...], parked
     return "ok"
 
 
-def choose_wrong_expert(data_dir: str | Path, study: WrongExpertStudy) -> pd.DataFrame:
+def choose_wrong_expert(
+    data_dir: str | Path, study: WrongExpertStudy, parked: Mapping[str, Collection[int]] | None = None
+) -> pd.DataFrame:
     """One row per candidate: ``status`` (``ok`` once it and the correct expert have every declared seed),
     ER's mean score with it and with the correct expert on the declared seeds, their ratio, ``hurts``,
-    ``learns`` and ``chosen`` (at most one row, and none until every candidate's status is ``ok``)."""
+    ``learns`` and ``chosen`` (at most one row, and none until every candidate's status is ``ok``).
+    ``parked``: by candidate profile, the seeds of its ER runs parked in training
+    (:func:`rtw.sweep.parking.parked`), which its status names; they are not results and count for nothing."""
     root = Path(data_dir)
     correct = scores_by_seed(root, study.correct, study.task, "er", study.metric)
     rows = []
     for profile, change, _ in study.candidates:
         wrong = scores_by_seed(root, profile, study.task, "er", study.metric)
-        inflight = root / "_inflight" / profile / study.task / "er"  # runs parked between sessions (rtw park)
-        parked = [k for k in study.seeds if k not in wrong.index and (inflight / f"seed{k}").is_dir()]
-        status = _status(wrong, correct, study.seeds, parked)
+        in_training = (parked or {}).get(profile, ())
+        status = _status(wrong, correct, study.seeds, [k for k in study.seeds if k in in_training])
         ok = status == "ok"
         w = float(wrong.loc[list(study.seeds)].mean()) if ok else np.nan
         c = float(correct.loc[list(study.seeds)].mean()) if ok else np.nan

@@ -26,6 +26,7 @@ from matplotlib.figure import Figure  # no pyplot: headless (Agg canvas)
 from rtw.analysis import results, wrong_expert
 from rtw.analysis.results import diff_ci, mean_ci
 from rtw.report.format import fmt, fmt_ci, pct_ci
+from rtw.sweep import parking
 
 
 @dataclass(frozen=True)
@@ -250,11 +251,24 @@ WRONG_EXPERT_NOTE = (
 )
 
 
+def parked_er_seeds(data_dir: str | Path, study: wrong_expert.WrongExpertStudy) -> dict[str, set[int]]:
+    """By candidate profile of ``study``, the seeds of its ER runs parked in training (``rtw park``)."""
+    return {
+        c.profile: {
+            seed for task, method, seed in parking.parked(c.profile, data_dir) if (task, method) == (study.task, "er")
+        }
+        for c in study.candidates
+    }
+
+
 def wrong_expert_choice(data_dir: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every study's candidates (:func:`rtw.analysis.wrong_expert.choose_wrong_expert`) as one tidy table,
     and its display (``–`` for what a candidate not yet run cannot say)."""
     studies = wrong_expert.STUDIES.values()
-    table = pd.concat([wrong_expert.choose_wrong_expert(data_dir, s) for s in studies], ignore_index=True)
+    table = pd.concat(
+        [wrong_expert.choose_wrong_expert(data_dir, s, parked_er_seeds(data_dir, s)) for s in studies],
+        ignore_index=True,
+    )
     ran = table["ratio"].notna()
 
     def yes_no(column: str) -> list[str]:
