@@ -720,9 +720,10 @@ def test_the_chosen_wrong_expert_gets_its_own_table_and_figure(
     fig = misspecified.plot_wrong_term_weight(data, study=chosen)
     (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() > 1.5]
     np.testing.assert_allclose(line.get_ydata(), [0.5, 0.1])
-    verdicts = beyond.beyond_table(data).set_index(["a_profile", "b_method"])
-    assert verdicts.loc[(study.study, "er"), "verdict"] == "better"
-    assert verdicts.loc[(study.study, "half"), "diff"] == pytest.approx(106.0)
+    verdicts = beyond.beyond_table(data).set_index(["a_profile", "a_method", "b_method"])
+    assert verdicts.loc[(study.study, "rtw", "er"), "verdict"] == "better"
+    assert verdicts.loc[(study.study, "rtw", "half"), "diff"] == pytest.approx(106.0)
+    assert verdicts.loc[(study.study, "half", "er"), "diff"] == pytest.approx(194.0)  # 600 - mean(405, 406, 407)
 
 
 def test_the_paper_tasks_table_says_how_many_declared_runs_are_finished(tmp_path: Path) -> None:

@@ -162,9 +162,9 @@ def test_a_committed_study_profile_keeps_the_declaration(task: str) -> None:
 
 def test_every_study_has_its_verdicts_in_the_report() -> None:
     """The result set a study's runs go to is the one the verdicts beyond the paper read (wrong-RTW vs
-    wrong-ER and vs w = 0.5)."""
+    wrong-ER and vs w = 0.5, and w = 0.5 vs wrong-ER: what the teacher's starting point alone gains)."""
     from rtw.report.beyond import COMPARISONS
 
     for study in STUDIES.values():
-        against = {c.b.method for c in COMPARISONS if c.a.profile == study.study and c.a.method == "rtw"}
-        assert against == {"er", "half"}, study.study
+        pairs = {(c.a.method, c.b.method) for c in COMPARISONS if c.a.profile == study.study}
+        assert pairs == {("rtw", "er"), ("rtw", "half"), ("half", "er")}, study.study

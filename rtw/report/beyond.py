@@ -50,6 +50,8 @@ class Comparison:
 
 WRONG_EXPERT_LABELS = {task: g.gym_id.split("-")[0] for task, g in GYM_TASKS.items()}
 """A wrong-expert study's task as its verdict rows name it (else the task's name)."""
+WRONG_EXPERT_SIDES = {"rtw": "wrong-RTW", "er": "wrong-ER", "half": "w = 0.5 on the wrong terms"}
+"""A wrong-expert study's methods as its verdict rows name them."""
 SIGNAL = Side("ablations/nav_rtw_signal", "rtw", "RTW, centred weights (fixed bootstrap)")
 OFFROAD_SIGNAL = Side("ablations/offroad_rtw_signal", "rtw", "RTW, centred weights")
 QUICK_RTW_NOTE = "the quick RTW runs predate the teacher's bootstrap fix: the difference holds both changes"
@@ -98,12 +100,12 @@ COMPARISONS: tuple[Comparison, ...] = (
         Comparison(
             f"The wrong expert the declared rule chose ({WRONG_EXPERT_LABELS.get(s.task, s.task)})",
             s.task,
-            Side(s.study, "rtw", "wrong-RTW"),
-            Side(s.study, method, name),
+            Side(s.study, a, WRONG_EXPERT_SIDES[a]),
+            Side(s.study, b, WRONG_EXPERT_SIDES[b]),
             metric=s.metric,
         )
         for s in wrong_expert.STUDIES.values()
-        for method, name in (("er", "wrong-ER"), ("half", "w = 0.5 on the wrong terms"))
+        for a, b in (("rtw", "er"), ("rtw", "half"), ("half", "er"))  # the last: what RTW's starting point gains
     ),
 )
 """The studies beyond the paper, in the order the README lists them."""
